@@ -1,0 +1,4 @@
+add_subdirectory(common)
+add_subdirectory(geometry)
+add_subdirectory(io)
+add_subdirectory(cli)

@@ -1,0 +1,22 @@
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+/// The `assemble <verb>` subcommands. Each Add* registers its verb on the app and returns the
+/// function that runs it after parsing; the function returns the process exit code.
+namespace assemble::cli {
+
+/// Exit codes (see docs/architecture.md): 0 done, 1 planning found no solution, 2 bad input or
+/// usage, 3 internal error.
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitNoSolution = 1;
+inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitInternal = 3;
+
+using Runner = std::function<int()>;
+
+Runner AddInspectCommand(CLI::App& app);
+
+}  // namespace assemble::cli

@@ -1,0 +1,21 @@
+#pragma once
+
+#include <chrono>
+
+namespace assemble {
+
+/// Wall-clock stopwatch, started on construction.
+class Stopwatch {
+ public:
+  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
+  void Restart() { start_ = std::chrono::steady_clock::now(); }
+  double ElapsedSeconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  double ElapsedMs() const { return 1e3 * ElapsedSeconds(); }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace assemble

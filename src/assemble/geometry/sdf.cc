@@ -1,0 +1,207 @@
+#include "assemble/geometry/sdf.h"
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/MeshToVolume.h>
+
+#include "assemble/common/error.h"
+#include "assemble/geometry/mesh_clean.h"
+#include "assemble/geometry/sampling.h"
+#include "assemble/geometry/winding_number.h"
+
+namespace assemble::geometry {
+
+struct SignedDistanceField::Grid {
+  openvdb::FloatGrid::Ptr grid;
+};
+
+struct SignedDistanceField::Query::Accessor {
+  explicit Accessor(const openvdb::FloatGrid& grid) : accessor(grid.getConstAccessor()) {}
+  openvdb::FloatGrid::ConstAccessor accessor;
+};
+
+namespace {
+
+void InitializeOpenVdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+openvdb::FloatGrid::Ptr MeshToSdf(const TriangleMesh& mesh, double voxel, float exterior_voxels,
+                                  float interior_voxels) {
+  InitializeOpenVdb();
+  std::vector<openvdb::Vec3s> points;
+  points.reserve(mesh.vertices.size());
+  for (const Eigen::Vector3d& v : mesh.vertices) {
+    points.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()),
+                        static_cast<float>(v.z()));
+  }
+  std::vector<openvdb::Vec3I> triangles;
+  triangles.reserve(mesh.faces.size());
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    triangles.emplace_back(static_cast<openvdb::Index32>(f[0]), static_cast<openvdb::Index32>(f[1]),
+                           static_cast<openvdb::Index32>(f[2]));
+  }
+  const std::vector<openvdb::Vec4I> quads;
+  const openvdb::math::Transform::Ptr transform =
+      openvdb::math::Transform::createLinearTransform(voxel);
+  return openvdb::tools::meshToSignedDistanceField<openvdb::FloatGrid>(
+      *transform, points, triangles, quads, exterior_voxels, interior_voxels);
+}
+
+// Fraction of test points where the field's sign disagrees with the generalised winding number,
+// among points where both are confident.
+double SignMismatchFraction(const TriangleMesh& mesh, const SignedDistanceField& field) {
+  const SurfaceSamples samples = SampleSurfaceUniform(mesh, 32, /*seed=*/7);
+  const double offset = 2.0 * field.voxel_size();
+  const SignedDistanceField::Query query(field);
+  int tested = 0, wrong = 0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    for (const double side : {-1.0, 1.0}) {
+      const Eigen::Vector3d p = samples.points[i] + side * offset * samples.normals[i];
+      const double w = WindingNumber(mesh, p);
+      const double phi = query.Distance(p);
+      if (std::abs(w - 0.5) < 0.3 || std::abs(phi) < field.voxel_size()) continue;
+      ++tested;
+      if ((w > 0.5) != (phi < 0)) ++wrong;
+    }
+  }
+  return tested == 0 ? 0.0 : static_cast<double>(wrong) / tested;
+}
+
+}  // namespace
+
+SignedDistanceField::~SignedDistanceField() = default;
+
+std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
+    const TriangleMesh& mesh, const SdfOptions& options, std::vector<std::string>* warnings) {
+  ASSEMBLE_THROW_UNLESS(!mesh.empty() && mesh.Diagonal() > 0,
+                        "SignedDistanceField::Build: the mesh is empty");
+  ASSEMBLE_THROW_UNLESS(options.voxel_size >= 0 && options.resolution > 0 &&
+                            options.exterior_band_voxels >= 1,
+                        "SignedDistanceField::Build: bad options (voxel {}, resolution {}, band {})",
+                        options.voxel_size, options.resolution, options.exterior_band_voxels);
+  const double diagonal = mesh.Diagonal();
+  const double voxel = options.voxel_size > 0 ? options.voxel_size : diagonal / options.resolution;
+  const double interior_voxels =
+      std::max(3.0, options.interior_band_relative * diagonal / voxel);
+
+  std::shared_ptr<SignedDistanceField> field(new SignedDistanceField());
+  field->voxel_size_ = voxel;
+  field->exterior_band_ = options.exterior_band_voxels * voxel;
+  field->interior_band_ = interior_voxels * voxel;
+  field->grid_ = std::make_unique<Grid>();
+  field->grid_->grid = MeshToSdf(mesh, voxel, static_cast<float>(options.exterior_band_voxels),
+                                 static_cast<float>(interior_voxels));
+  if (SignMismatchFraction(mesh, *field) > 0.1) {
+    std::size_t loops = 0;
+    const TriangleMesh repaired = FillHoles(mesh, &loops);
+    auto keep = std::move(field->grid_->grid);
+    field->grid_->grid = MeshToSdf(repaired, voxel, static_cast<float>(options.exterior_band_voxels),
+                                   static_cast<float>(interior_voxels));
+    if (loops > 0 && SignMismatchFraction(mesh, *field) <= 0.1) {
+      field->repaired_ = true;
+      if (warnings) {
+        warnings->push_back(fmt::format(
+            "signed distance field: the mesh's holes let the inside read as outside; filled {} "
+            "boundary loops to restore the sign",
+            loops));
+      }
+    } else {
+      field->grid_->grid = std::move(keep);
+      field->sign_reliable_ = false;
+      if (warnings) {
+        warnings->push_back(
+            "signed distance field: the sign is unreliable (the mesh has holes that could not be "
+            "filled); inside points may read as outside");
+      }
+    }
+  }
+  return field;
+}
+
+std::size_t SignedDistanceField::active_voxels() const {
+  return static_cast<std::size_t>(grid_->grid->activeVoxelCount());
+}
+
+std::size_t SignedDistanceField::memory_bytes() const {
+  return static_cast<std::size_t>(grid_->grid->memUsage());
+}
+
+SignedDistanceField::Query::Query(const SignedDistanceField& field)
+    : field_(&field), accessor_(std::make_unique<Accessor>(*field.grid_->grid)) {}
+SignedDistanceField::Query::~Query() = default;
+SignedDistanceField::Query::Query(Query&&) noexcept = default;
+
+SdfSample SignedDistanceField::Query::Evaluate(const Eigen::Vector3d& p) const {
+  // Trilinear interpolation of the 8 voxel values around p and the interpolant's exact gradient:
+  // as fast as OpenVDB's BoxSampler for the value alone (measured in ../shared/DEPENDENCIES.md).
+  const double h = field_->voxel_size_;
+  const Eigen::Vector3d x = p / h;  // index space: voxel centres at integers
+  const Eigen::Vector3d base = x.array().floor();
+  const Eigen::Vector3d t = x - base;
+  const openvdb::Coord c(static_cast<openvdb::Int32>(base.x()), static_cast<openvdb::Int32>(base.y()),
+                         static_cast<openvdb::Int32>(base.z()));
+  double d[2][2][2];
+  bool all_active = true;
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j) {
+      for (int k = 0; k < 2; ++k) {
+        float value;
+        all_active &= accessor_->accessor.probeValue(c.offsetBy(i, j, k), value);
+        d[i][j][k] = value;
+      }
+    }
+  }
+  const double u = t.x(), v = t.y(), w = t.z();
+  auto lerp = [](double a, double b, double s) { return a + s * (b - a); };
+  // Interpolate along z, then y, then x; keep the partial results for the gradient.
+  double e[2][2];
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j) e[i][j] = lerp(d[i][j][0], d[i][j][1], w);
+  }
+  const double f0 = lerp(e[0][0], e[0][1], v), f1 = lerp(e[1][0], e[1][1], v);
+  SdfSample sample;
+  sample.distance = lerp(f0, f1, u);
+  const double dx = f1 - f0;
+  const double dy = lerp(e[0][1] - e[0][0], e[1][1] - e[1][0], u);
+  double dz_edges[2][2];
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2; ++j) dz_edges[i][j] = d[i][j][1] - d[i][j][0];
+  }
+  const double dz =
+      lerp(lerp(dz_edges[0][0], dz_edges[0][1], v), lerp(dz_edges[1][0], dz_edges[1][1], v), u);
+  sample.gradient = Eigen::Vector3d(dx, dy, dz) / h;
+  sample.in_band = all_active;
+  return sample;
+}
+
+VolumeMoments VoxelVolumeMoments(const TriangleMesh& mesh, double voxel_size) {
+  VolumeMoments moments;
+  if (mesh.empty() || !(voxel_size > 0)) return moments;
+  const openvdb::FloatGrid::Ptr grid = MeshToSdf(mesh, voxel_size, 2.0f, 2.0f);
+  // Every value below zero, active voxel or inactive tile, is inside; each is an axis-aligned box
+  // whose moments are exact: V, V c, V (c cᵀ + diag(d²)/12).
+  for (auto it = grid->cbeginValueAll(); it; ++it) {
+    if (!(*it < 0)) continue;
+    openvdb::CoordBBox box;
+    it.getBoundingBox(box);
+    const openvdb::Coord lo = box.min(), hi = box.max();
+    const Eigen::Vector3d size = voxel_size * Eigen::Vector3d(hi.x() - lo.x() + 1.0,
+                                                              hi.y() - lo.y() + 1.0,
+                                                              hi.z() - lo.z() + 1.0);
+    const Eigen::Vector3d centre = 0.5 * voxel_size * Eigen::Vector3d(lo.x() + hi.x(), lo.y() + hi.y(),
+                                                                      lo.z() + hi.z());
+    const double volume = size.prod();
+    moments.volume += volume;
+    moments.first += volume * centre;
+    moments.second += volume * (centre * centre.transpose()) +
+                      (volume / 12.0) * size.cwiseProduct(size).asDiagonal().toDenseMatrix();
+  }
+  return moments;
+}
+
+}  // namespace assemble::geometry

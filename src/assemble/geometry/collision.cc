@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 #include <fcl/narrowphase/distance.h>
@@ -93,6 +94,19 @@ DistanceResult Distance(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
   return result;
 }
 
+double PointToSurfaceDistance(const CollisionMesh& mesh, const Eigen::Vector3d& p_M) {
+  if (mesh.num_faces() == 0) return 0;
+  // A sphere of negligible radius stands in for the point (FCL has no point geometry).
+  const double radius = 1e-9 * std::max(mesh.mesh().Diagonal(), 1e-300);
+  const fcl::CollisionObjectd point(std::make_shared<fcl::Sphered>(radius),
+                                    ToFcl(Eigen::Isometry3d(Eigen::Translation3d(p_M))));
+  const fcl::CollisionObjectd surface(mesh.impl().bvh, fcl::Transform3d::Identity());
+  fcl::DistanceRequestd request;
+  fcl::DistanceResultd result;
+  fcl::distance(&point, &surface, request, result);
+  return std::max(0.0, result.min_distance) + radius;
+}
+
 bool OneContainsTheOther(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
                          const CollisionMesh& b, const Eigen::Isometry3d& X_WB) {
   if (a.num_faces() == 0 || b.num_faces() == 0) return false;
@@ -111,15 +125,6 @@ bool OneContainsTheOther(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
   if (WindingNumber(b.mesh(), X_BA * a0) > 0.5) return true;
   const Eigen::Vector3d& b0 = b.mesh().vertices[b.mesh().faces[0][0]];
   return WindingNumber(a.mesh(), X_BA.inverse() * b0) > 0.5;
-}
-
-bool OverlapsMoreThan(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
-                      const CollisionMesh& b, const Eigen::Isometry3d& X_WB, double epsilon) {
-  CollisionRequest request;
-  request.max_contacts = 1000;
-  const CollisionResult result = Collide(a, X_WA, b, X_WB, request);
-  if (result.collides) return result.max_depth > epsilon;
-  return OneContainsTheOther(a, X_WA, b, X_WB);
 }
 
 }  // namespace assemble::geometry

@@ -29,8 +29,10 @@ class CollisionMesh {
   std::unique_ptr<Impl> impl_;
 };
 
-/// One contact between two meshes, in world coordinates: point, unit normal from A towards B,
-/// and penetration depth (FCL's triangle-pair estimate; ~0 for touching faces).
+/// One contact between two meshes, in world coordinates: point, unit normal from A towards B, and
+/// FCL's per-triangle-pair penetration estimate. That estimate is only local: it is fine for
+/// shallow overlaps of small triangles but wrong (too large) for touching large or coplanar
+/// triangles, so use geometry::PenetrationDepth (signed distance fields) for a measured depth.
 struct Contact {
   Eigen::Vector3d point_W = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal_W = Eigen::Vector3d::Zero();
@@ -45,7 +47,7 @@ struct CollisionRequest {
 struct CollisionResult {
   bool collides = false;
   std::vector<Contact> contacts;
-  double max_depth = 0;  ///< the deepest reported contact
+  double max_depth = 0;  ///< the deepest reported contact (FCL's estimate, see Contact)
 };
 
 /// Triangle-level collision between A at X_WA and B at X_WB.
@@ -64,12 +66,8 @@ struct DistanceResult {
 DistanceResult Distance(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
                         const CollisionMesh& b, const Eigen::Isometry3d& X_WB);
 
-/// Penetration-tolerant overlap test: true when A and B overlap by more than `epsilon` (length
-/// units), i.e. some triangle-pair penetration exceeds it, or one mesh lies wholly inside the
-/// other (no surface crossing at all, found by a winding-number test of one vertex). Touching and
-/// overlaps up to epsilon return false.
-bool OverlapsMoreThan(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
-                      const CollisionMesh& b, const Eigen::Isometry3d& X_WB, double epsilon);
+/// Unsigned distance from a point (in the mesh's frame) to the mesh's surface.
+double PointToSurfaceDistance(const CollisionMesh& mesh, const Eigen::Vector3d& p_M);
 
 /// True when a point of A (at X_WA) lies inside closed B (at X_WB) or vice versa, checked at one
 /// vertex each with the generalised winding number: the case where the surfaces do not cross.

@@ -14,6 +14,7 @@ const char* ToString(MassMethod method) {
   switch (method) {
     case MassMethod::kClosedMesh: return "closed-mesh";
     case MassMethod::kCrackedMesh: return "cracked-mesh";
+    case MassMethod::kHoleFilled: return "hole-filled";
     case MassMethod::kVoxelised: return "voxelised";
     case MassMethod::kConvexHull: return "convex-hull";
   }
@@ -92,19 +93,36 @@ MassProperties ComputeMassProperties(const TriangleMesh& mesh, const MeshTopolog
   if (consistent && exact.volume > 0 && vector_area.norm() <= 1e-6 * area) {
     return MassPropertiesFromMoments(exact, MassMethod::kCrackedMesh);
   }
-  if (mesh.Diagonal() > 0) {
-    const double voxel = mesh.Diagonal() / 200.0;
-    const VolumeMoments voxel_moments = VoxelVolumeMoments(mesh, voxel);
+  // Flat meshes enclose nothing, whatever their topology.
+  const TriangleMesh hull = ConvexHull(mesh.vertices);
+  const VolumeMoments hull_moments = MeshVolumeMoments(hull);
+  ASSEMBLE_THROW_UNLESS(hull_moments.volume > 1e-12 * std::pow(mesh.Diagonal(), 3),
+                        "mesh encloses no volume (flat or empty)");
+  // Real holes: close them and integrate exactly if that makes the mesh watertight.
+  std::size_t loops = 0;
+  const TriangleMesh filled = FillHoles(mesh, &loops);
+  if (loops > 0 && AnalyzeTopology(filled).watertight()) {
+    const VolumeMoments filled_moments = MeshVolumeMoments(filled);
+    if (filled_moments.volume > 0) {
+      warn(fmt::format("mass properties after filling {} holes in the open mesh", loops));
+      return MassPropertiesFromMoments(filled_moments, MassMethod::kHoleFilled);
+    }
+  }
+  // Otherwise voxelise, if the level set's sign agrees with the winding number.
+  const double voxel = mesh.Diagonal() / 200.0;
+  SdfOptions options;
+  options.voxel_size = voxel;
+  options.interior_band_relative = 0;
+  const auto field = SignedDistanceField::Build(mesh, options, nullptr);
+  if (field->sign_reliable()) {
+    const VolumeMoments voxel_moments = VoxelVolumeMoments(*field);
     if (voxel_moments.volume > 0) {
       warn(fmt::format("mass properties from a voxelisation (voxel {:.3g}): the mesh is open",
                        voxel));
       return MassPropertiesFromMoments(voxel_moments, MassMethod::kVoxelised);
     }
   }
-  const TriangleMesh hull = ConvexHull(mesh.vertices);
-  const VolumeMoments hull_moments = MeshVolumeMoments(hull);
-  ASSEMBLE_THROW_UNLESS(hull_moments.volume > 0, "mesh encloses no volume (flat or empty)");
-  warn("mass properties from the convex hull: the mesh is open and its voxelisation is empty");
+  warn("mass properties from the convex hull: the mesh is open and cannot be voxelised");
   return MassPropertiesFromMoments(hull_moments, MassMethod::kConvexHull);
 }
 

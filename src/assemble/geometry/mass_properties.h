@@ -15,6 +15,7 @@ enum class MassMethod {
   kClosedMesh,      ///< divergence theorem on a closed mesh (exact for the mesh)
   kCrackedMesh,     ///< open edges, but the surface's vector area is ~0 (T-junction cracks with no
                     ///< gap), so the divergence theorem is still exact to rounding
+  kHoleFilled,      ///< open mesh whose boundary loops, closed by FillHoles, make it watertight
   kVoxelised,       ///< open mesh: integrated over the interior voxels of its level set
   kConvexHull,      ///< last resort: the convex hull's properties
 };
@@ -44,8 +45,9 @@ VolumeMoments MeshVolumeMoments(const TriangleMesh& mesh);
 /// Mass properties from moments; throws PreconditionError for a non-positive volume.
 MassProperties MassPropertiesFromMoments(const VolumeMoments& moments, MassMethod method);
 
-/// Mass properties for any cleaned mesh: exact for closed (or only cracked) meshes, else a
-/// voxelisation of its level set, else its convex hull. Appends a warning for each fallback.
+/// Mass properties for any cleaned mesh: exact for closed (or only cracked) meshes; for open ones,
+/// exact after filling holes if that closes the mesh, else a voxelisation of its level set (when
+/// the sign test passes), else its convex hull. Appends a warning for each fallback.
 /// Throws PreconditionError when the mesh encloses no volume at all (flat or empty).
 MassProperties ComputeMassProperties(const TriangleMesh& mesh, const MeshTopology& topology,
                                      std::vector<std::string>* warnings = nullptr);

@@ -179,10 +179,10 @@ SdfSample SignedDistanceField::Query::Evaluate(const Eigen::Vector3d& p) const {
   return sample;
 }
 
-VolumeMoments VoxelVolumeMoments(const TriangleMesh& mesh, double voxel_size) {
+VolumeMoments VoxelVolumeMoments(const SignedDistanceField& field) {
   VolumeMoments moments;
-  if (mesh.empty() || !(voxel_size > 0)) return moments;
-  const openvdb::FloatGrid::Ptr grid = MeshToSdf(mesh, voxel_size, 2.0f, 2.0f);
+  const openvdb::FloatGrid::Ptr& grid = field.grid_->grid;
+  const double voxel_size = field.voxel_size();
   // Every value below zero, active voxel or inactive tile, is inside; each is an axis-aligned box
   // whose moments are exact: V, V c, V (c cᵀ + diag(d²)/12).
   for (auto it = grid->cbeginValueAll(); it; ++it) {

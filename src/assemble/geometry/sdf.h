@@ -78,11 +78,12 @@ class SignedDistanceField {
   double interior_band_ = 0;
   bool sign_reliable_ = true;
   bool repaired_ = false;
+
+  friend VolumeMoments VoxelVolumeMoments(const SignedDistanceField& field);
 };
 
-/// Volume moments of the solid bounded by `mesh`, integrated over the interior voxels and tiles
-/// of its level set at `voxel_size` (the voxelisation fallback for open meshes). Zero volume when
-/// the level set has no interior.
-VolumeMoments VoxelVolumeMoments(const TriangleMesh& mesh, double voxel_size);
+/// Volume moments of the solid a field encloses, integrated over its interior voxels and tiles
+/// (the voxelisation fallback for open meshes). Zero volume when it has no interior.
+VolumeMoments VoxelVolumeMoments(const SignedDistanceField& field);
 
 }  // namespace assemble::geometry

@@ -67,12 +67,12 @@ json ReadJsonFile(const fs::path& path) {
   if (!in) throw InputError(path.string() + ": cannot open for reading");
   try {
     return json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     // e.what() is "[json.exception.parse_error.101] parse error at line 3, column 5: ...".
     std::string what = e.what();
-    const std::size_t at = what.find("parse error");
+    const std::size_t at = what.find("] ");
     throw InputError(path.string() + ": malformed JSON: " +
-                     (at == std::string::npos ? what : what.substr(at)));
+                     (at == std::string::npos ? what : what.substr(at + 2)));
   }
 }
 
@@ -231,16 +231,19 @@ LoadedAssembly LoadAssembly(const fs::path& path, const LoadOptions& options) {
   ManifestInfo info;
   std::vector<PartSpec> specs;
   fs::path source = path;
+  fs::path described_by = path;  // the file that lists the parts, for messages
   if (fs::is_directory(path, ec)) {
     info.name = fs::absolute(path).lexically_normal().filename().string();
     if (info.name.empty()) info.name = fs::absolute(path).parent_path().filename().string();
     if (fs::exists(path / "assembly.json", ec)) {
       format = AssemblyFormat::kManifest;
-      specs = ManifestParts(path / "assembly.json", ReadJsonFile(path / "assembly.json"), &info);
+      described_by = path / "assembly.json";
+      specs = ManifestParts(described_by, ReadJsonFile(described_by), &info);
     } else if (fs::exists(path / "config.json", ec) &&
                IsAsapConfig(ReadJsonFile(path / "config.json"))) {
       format = AssemblyFormat::kAsapConfig;
-      specs = AsapParts(path / "config.json", ReadJsonFile(path / "config.json"));
+      described_by = path / "config.json";
+      specs = AsapParts(described_by, ReadJsonFile(described_by));
     } else {
       specs = PlainFolderParts(path);
       if (specs.empty()) {
@@ -265,7 +268,7 @@ LoadedAssembly LoadAssembly(const fs::path& path, const LoadOptions& options) {
       specs = ManifestParts(path, j, &info);
     }
   }
-  const std::string where = path.string();
+  const std::string where = described_by.string();
   if (specs.size() < 2) {
     throw InputError(fmt::format("{}: an assembly needs at least two parts, found {}", where,
                                  specs.size()));

@@ -34,6 +34,7 @@ InspectReport Inspect(const LoadedAssembly& loaded, const InspectOptions& option
   report.touch_tolerance = options.touch_tolerance_relative * report.diagonal;
   report.overlap_tolerance = options.overlap_tolerance_relative * report.diagonal;
   report.penetration_tolerance_relative = options.penetration_tolerance_relative;
+  report.penetration_tolerance_assembly_relative = options.penetration_tolerance_assembly_relative;
 
   const std::size_t n = assembly.num_parts();
   report.parts.resize(n);
@@ -87,10 +88,11 @@ InspectReport Inspect(const LoadedAssembly& loaded, const InspectOptions& option
     if (crossing || geometry::OneContainsTheOther(a, X_WA, b, X_WB)) {
       pair.penetration_depth =
           geometry::PenetrationDepth(assembly.geometry(i), X_WA, assembly.geometry(j), X_WB,
-                                     4096, &pair.depth_saturated);
-      pair.allowed_depth = options.penetration_tolerance_relative *
-                           std::min(report.parts[i].bounds_W.sizes().minCoeff(),
-                                    report.parts[j].bounds_W.sizes().minCoeff());
+                                     4096);
+      pair.allowed_depth = std::max(
+          options.penetration_tolerance_relative * std::min(report.parts[i].bounds_W.sizes().minCoeff(),
+                                                            report.parts[j].bounds_W.sizes().minCoeff()),
+          options.penetration_tolerance_assembly_relative * report.diagonal);
       pair.interpenetrating = pair.penetration_depth > report.overlap_tolerance;
       found[k] = pair;
       return;
@@ -105,19 +107,16 @@ InspectReport Inspect(const LoadedAssembly& loaded, const InspectOptions& option
     if (!pair) continue;
     report.contacts.push_back(*pair);
     if (!pair->interpenetrating) continue;
-    const bool too_deep = pair->depth_saturated || pair->penetration_depth > pair->allowed_depth;
+    const bool too_deep = pair->penetration_depth > pair->allowed_depth;
     if (too_deep && report.problem.empty()) {
       report.problem = fmt::format(
-          "parts '{}' and '{}' interpenetrate by {}{:.4g} ({}), more than {:.4g} ({:g}% of the "
-          "thinner part): check the poses and units",
-          pair->a, pair->b, pair->depth_saturated ? "at least " : "", pair->penetration_depth,
-          report.units, pair->allowed_depth, 100 * options.penetration_tolerance_relative);
+          "parts '{}' and '{}' interpenetrate by {:.4g} ({}), more than the {:.4g} allowed: check "
+          "the poses and units",
+          pair->a, pair->b, pair->penetration_depth, report.units, pair->allowed_depth);
     } else if (!too_deep) {
       report.warnings.push_back(fmt::format(
-          "parts '{}' and '{}' interpenetrate by {:.4g} ({}); accepted (under {:.4g}, {:g}% of the "
-          "thinner part)",
-          pair->a, pair->b, pair->penetration_depth, report.units, pair->allowed_depth,
-          100 * options.penetration_tolerance_relative));
+          "parts '{}' and '{}' interpenetrate by {:.4g} ({}); accepted (under the {:.4g} allowed)",
+          pair->a, pair->b, pair->penetration_depth, report.units, pair->allowed_depth));
     }
   }
   return report;
@@ -187,6 +186,7 @@ std::string InspectReportToJson(const InspectReport& r) {
   j["touch_tolerance"] = r.touch_tolerance;
   j["overlap_tolerance"] = r.overlap_tolerance;
   j["penetration_tolerance_relative"] = r.penetration_tolerance_relative;
+  j["penetration_tolerance_assembly_relative"] = r.penetration_tolerance_assembly_relative;
   j["warnings"] = r.warnings;
   j["parts"] = json::array();
   for (const PartSummary& p : r.parts) {
@@ -211,7 +211,6 @@ std::string InspectReportToJson(const InspectReport& r) {
     j["contacts"].push_back({{"parts", {c.a, c.b}},
                              {"kind", c.interpenetrating ? "interpenetrate" : "touch"},
                              {"penetration_depth", c.penetration_depth},
-                             {"depth_saturated", c.depth_saturated},
                              {"allowed_depth", c.allowed_depth},
                              {"distance", c.distance}});
   }

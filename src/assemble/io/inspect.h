@@ -16,11 +16,12 @@ struct InspectOptions {
   /// Overlap up to this depth (fraction of the diagonal) is reported as touching: faceted curved
   /// surfaces that fit exactly overlap by their chord error.
   double overlap_tolerance_relative = 1e-3;
-  /// Overlap deeper than this fraction of the thinner part's smallest bounding-box extent (or
-  /// deeper than the signed distance field can measure) makes the assembly unusable: such overlaps
-  /// come from wrong poses or units. Shallower ones (faceting, thread flanks) are reported as
-  /// warnings and accepted.
+  /// A pair overlapping deeper than the larger of these two makes the assembly unusable (such
+  /// overlaps come from wrong poses or units): this fraction of the thinner part's smallest
+  /// bounding-box extent, and `penetration_tolerance_assembly_relative` of the assembly diagonal.
+  /// Shallower overlaps (faceting, thread flanks, sloppy models) are warnings and accepted.
   double penetration_tolerance_relative = 0.1;
+  double penetration_tolerance_assembly_relative = 0.01;
 };
 
 struct PartSummary {
@@ -45,7 +46,6 @@ struct PairSummary {
   double penetration_depth = 0;   ///< deepest point of one surface inside the other (SDF-measured)
   double distance = 0;            ///< separation (0 when in contact)
   double allowed_depth = 0;       ///< the pair's penetration tolerance
-  bool depth_saturated = false;   ///< the depth reached the SDF band: at least this deep
 };
 
 struct InspectReport {
@@ -58,6 +58,7 @@ struct InspectReport {
   double touch_tolerance = 0;
   double overlap_tolerance = 0;
   double penetration_tolerance_relative = 0;
+  double penetration_tolerance_assembly_relative = 0;
   std::vector<PartSummary> parts;
   std::vector<PairSummary> contacts;  ///< pairs that touch or interpenetrate
   /// Empty when usable; otherwise the reason (the first pair overlapping beyond the tolerance).

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -38,23 +39,50 @@ void CheckTriangleLimit(const fs::path& path, std::size_t triangles, const MeshR
   }
 }
 
-// Counts the triangles an OBJ will produce (n-gons as n-2) by streaming its face records, so that
-// an oversized file is refused before tinyobjloader allocates for it.
-std::size_t CountObjTriangles(const fs::path& path) {
+// Streams an OBJ's records before tinyobjloader sees it: counts the triangles its faces will give
+// (n-gons as n-2), so that an oversized file is refused before anything is allocated for it, and
+// checks every vertex record, because tinyobjloader silently reads an unparsable or non-finite
+// coordinate as 0. Errors name the line.
+std::size_t ScanObj(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::string line;
-  std::size_t triangles = 0;
+  std::size_t triangles = 0, vertices = 0, line_number = 0;
   while (std::getline(in, line)) {
-    std::size_t i = line.find_first_not_of(" \t");
-    if (i == std::string::npos || line[i] != 'f' || i + 1 >= line.size() ||
+    ++line_number;
+    const std::size_t i = line.find_first_not_of(" \t");
+    if (i == std::string::npos || i + 1 >= line.size() ||
         (line[i + 1] != ' ' && line[i + 1] != '\t')) {
       continue;
     }
-    std::istringstream fields(line.substr(i + 1));
-    std::string token;
-    std::size_t corners = 0;
-    while (fields >> token) ++corners;
-    if (corners >= 3) triangles += corners - 2;
+    if (line[i] == 'f') {
+      std::istringstream fields(line.substr(i + 1));
+      std::string token;
+      std::size_t corners = 0;
+      while (fields >> token) ++corners;
+      if (corners >= 3) triangles += corners - 2;
+    } else if (line[i] == 'v') {
+      ++vertices;
+      const char* p = line.data() + i + 1;
+      const char* end = line.data() + line.size();
+      for (int k = 0; k < 3; ++k) {
+        while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+        double value = 0;
+        const auto [next, ec] = std::from_chars(p, end, value);
+        if (ec == std::errc::result_out_of_range) {
+          Fail(path, fmt::format("line {}: vertex {} has a non-finite coordinate ('{}')",
+                                 line_number, vertices, std::string(p, next)));
+        }
+        if (ec != std::errc() || next == p) {
+          Fail(path, fmt::format("line {}: vertex {} has a malformed coordinate ('{}')",
+                                 line_number, vertices, line.substr(i, 60)));
+        }
+        if (!std::isfinite(value)) {
+          Fail(path, fmt::format("line {}: vertex {} has a non-finite coordinate ('{}')",
+                                 line_number, vertices, std::string(p, next)));
+        }
+        p = next;
+      }
+    }
   }
   return triangles;
 }
@@ -205,7 +233,7 @@ TriangleMesh ReadMesh(const fs::path& path, const MeshReadOptions& options) {
     if (!probe) Fail(path, "cannot open for reading");
   }
   if (extension == ".obj") {
-    CheckTriangleLimit(path, CountObjTriangles(path), options);
+    CheckTriangleLimit(path, ScanObj(path), options);
   } else if (extension == ".stl") {
     CheckTriangleLimit(path, CountStlTriangles(path, size), options);
   }

@@ -1,0 +1,85 @@
+// Runs the `assemble` executable as a user would and checks exit codes and messages.
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "assemble/geometry/primitives.h"
+#include "tests/test_util.h"
+
+namespace assemble {
+namespace {
+
+using testing::CommandResult;
+using testing::RunCommand;
+using testing::TempDir;
+
+std::string Assemble(const std::string& args) { return std::string(ASSEMBLE_BINARY) + " " + args; }
+
+// Exit 2 and exactly one line on stderr, starting with "error: " and containing `what`.
+void ExpectBadInput(const CommandResult& r, const std::string& what) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+}
+
+TEST(CliTest, InspectTheBundledExample) {
+  TempDir dir;
+  const CommandResult r =
+      RunCommand(Assemble("inspect " + (testing::SourceDir() / "examples" / "beam").string() + " --json " +
+                   (dir / "out" / "report.json").string()));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("beam (plain-folder), 5 parts"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("usable: yes"), std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadFile(dir / "out" / "report.json"));
+  EXPECT_EQ(j["parts"].size(), 5u);
+  EXPECT_EQ(j["units"], "unknown");
+}
+
+TEST(CliTest, UnitsOverrideIsReported) {
+  const CommandResult r = RunCommand(Assemble("inspect --units cm " + (testing::SourceDir() / "examples" / "beam").string()));
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("units      cm"), std::string::npos) << r.out;
+}
+
+TEST(CliTest, BadInputsExitTwoWithOneLine) {
+  TempDir dir;
+  ExpectBadInput(RunCommand(Assemble("inspect " + (dir / "missing").string())), "no such file or folder");
+  ExpectBadInput(RunCommand(Assemble("inspect " + dir.path().string())), "no mesh files in the folder");
+  testing::WriteObj(geometry::MakeBox({1, 1, 1}), dir / "a.obj");
+  ExpectBadInput(RunCommand(Assemble("inspect " + dir.path().string())), "at least two parts");
+  testing::WriteFile(dir / "b.obj", std::string("\x00\x01\x02garbage\xff", 12));
+  ExpectBadInput(RunCommand(Assemble("inspect " + dir.path().string())), "b.obj");
+  testing::WriteObj(geometry::MakeBox({1, 1, 1}), dir / "b.obj");
+  ExpectBadInput(RunCommand(Assemble("inspect --units furlong " + dir.path().string())), "--units");
+  ExpectBadInput(RunCommand(Assemble("inspect --up 0,0,0 " + dir.path().string())), "--up");
+  ExpectBadInput(RunCommand(Assemble("inspect --max-triangles 5 " + dir.path().string())),
+                 "more than the limit of 5");
+}
+
+TEST(CliTest, InterpenetratingPartsAreUnusable) {
+  TempDir dir;
+  testing::WriteObj(geometry::MakeBox({1, 1, 1}), dir / "a.obj");
+  testing::WriteObj(geometry::MakeBox({1, 1, 1}).Transformed(
+                        Eigen::Isometry3d(Eigen::Translation3d(0.5, 0, 0))),
+                    dir / "b.obj");
+  const CommandResult r = RunCommand(Assemble("inspect " + dir.path().string() + " --json " +
+                                       (dir / "r.json").string()));
+  ExpectBadInput(r, "parts 'a' and 'b' interpenetrate by");
+  EXPECT_NE(r.out.find("usable: no"), std::string::npos);
+  // The JSON report is still written, complete.
+  EXPECT_EQ(nlohmann::json::parse(testing::ReadFile(dir / "r.json"))["usable"], false);
+}
+
+TEST(CliTest, UsageErrorsExitTwo) {
+  EXPECT_EQ(RunCommand(Assemble("")).exit_code, 2);
+  EXPECT_EQ(RunCommand(Assemble("frobnicate")).exit_code, 2);
+  EXPECT_EQ(RunCommand(Assemble("inspect")).exit_code, 2);
+  const CommandResult help = RunCommand(Assemble("inspect --help"));
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("--max-triangles"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace assemble

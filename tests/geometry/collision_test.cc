@@ -1,0 +1,90 @@
+#include "assemble/geometry/collision.h"
+
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "assemble/geometry/primitives.h"
+
+namespace assemble::geometry {
+namespace {
+
+Eigen::Isometry3d Translation(double x, double y, double z) {
+  return Eigen::Isometry3d(Eigen::Translation3d(x, y, z));
+}
+
+// The probe geometry of ../shared/DEPENDENCIES.md, in mm: a 50x50x20 plate with a Ø20 hole and a
+// Ø19.8 x 40 peg, 0.1 mm radial clearance. Both 128-gons with the same phase, so the exact gap
+// between the facets is 0.1 cos(π/128).
+class PegInHoleTest : public ::testing::Test {
+ protected:
+  static constexpr int kSegments = 128;
+  PegInHoleTest()
+      : plate_(MakePlateWithHole({50, 50, 20}, 10.0, kSegments)),
+        peg_(MakeCylinder(9.9, 40, kSegments)) {}
+  const double gap_ = 0.1 * std::cos(std::numbers::pi / kSegments);
+  CollisionMesh plate_;
+  CollisionMesh peg_;
+};
+
+TEST_F(PegInHoleTest, CentredPegIsFreeAtTheExactClearance) {
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  EXPECT_FALSE(Collide(peg_, I, plate_, I).collides);
+  const DistanceResult d = Distance(peg_, I, plate_, I);
+  EXPECT_FALSE(d.colliding);
+  EXPECT_NEAR(d.distance, gap_, 1e-6);
+  EXPECT_NEAR((d.point_on_a_W - d.point_on_b_W).norm(), d.distance, 1e-6);
+}
+
+TEST_F(PegInHoleTest, ShiftedPegTouchesOnlyPastTheClearance) {
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  EXPECT_FALSE(Collide(peg_, Translation(0.05, 0, 0), plate_, I).collides);
+  const CollisionResult hit = Collide(peg_, Translation(0.2, 0, 0), plate_, I);
+  EXPECT_TRUE(hit.collides);
+  ASSERT_FALSE(hit.contacts.empty());
+  // Contacts are where the 0.2 shift exceeds the 0.1 gap: within ±60° of +x on the hole wall.
+  for (const Contact& c : hit.contacts) {
+    EXPECT_GT(c.point_W.x(), 10 * std::cos(std::numbers::pi / 3) - 0.2);
+    EXPECT_NEAR(std::hypot(c.point_W.x(), c.point_W.y()), 10, 0.3);
+  }
+  EXPECT_TRUE(Distance(peg_, Translation(0.2, 0, 0), plate_, I).colliding);
+}
+
+TEST_F(PegInHoleTest, PosesOfBothObjectsAreApplied) {
+  // Moving both by the same rigid motion changes nothing.
+  Eigen::Isometry3d X = Translation(100, -3, 7);
+  X.rotate(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized()));
+  EXPECT_FALSE(Collide(peg_, X, plate_, X).collides);
+  EXPECT_NEAR(Distance(peg_, X, plate_, X).distance, gap_, 1e-6);
+  EXPECT_TRUE(Collide(peg_, X * Translation(0.2, 0, 0), plate_, X).collides);
+}
+
+TEST(CollisionTest, SeparatedBoxesHaveExactDistance) {
+  const CollisionMesh box(MakeBox({1, 1, 1}));
+  const DistanceResult d =
+      Distance(box, Eigen::Isometry3d::Identity(), box, Translation(3.5, 0.2, 0));
+  EXPECT_NEAR(d.distance, 2.5, 1e-9);
+  EXPECT_NEAR(d.point_on_a_W.x(), 0.5, 1e-9);
+  EXPECT_NEAR(d.point_on_b_W.x(), 3.0, 1e-9);
+}
+
+TEST(CollisionTest, PointToSurfaceDistance) {
+  const CollisionMesh box(MakeBox({2, 2, 2}));
+  EXPECT_NEAR(PointToSurfaceDistance(box, {0, 0, 0}), 1, 1e-6);
+  EXPECT_NEAR(PointToSurfaceDistance(box, {0.7, 0, 0}), 0.3, 1e-6);
+  EXPECT_NEAR(PointToSurfaceDistance(box, {3, 0, 0}), 2, 1e-6);
+}
+
+TEST(CollisionTest, ContainmentWithoutSurfaceCrossing) {
+  const CollisionMesh big(MakeBox({10, 10, 10}));
+  const CollisionMesh small(MakeBox({1, 1, 1}));
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  EXPECT_FALSE(Collide(big, I, small, I).collides);  // no triangles cross
+  EXPECT_TRUE(OneContainsTheOther(big, I, small, I));
+  EXPECT_TRUE(OneContainsTheOther(small, I, big, I));
+  EXPECT_FALSE(OneContainsTheOther(small, Translation(20, 0, 0), big, I));
+}
+
+}  // namespace
+}  // namespace assemble::geometry

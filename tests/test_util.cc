@@ -1,0 +1,95 @@
+#include "tests/test_util.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace assemble::testing {
+namespace fs = std::filesystem;
+
+TempDir::TempDir() {
+  std::string pattern = (fs::temp_directory_path() / "assemble-test-XXXXXX").string();
+  if (mkdtemp(pattern.data()) == nullptr) std::abort();
+  path_ = pattern;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+}
+
+void WriteFile(const fs::path& path, const std::string& content) {
+  std::ofstream out(path, std::ios::binary);
+  out << content;
+}
+
+std::string ReadFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+void WriteObj(const geometry::TriangleMesh& mesh, const fs::path& path) {
+  std::ofstream out(path);
+  out.precision(17);
+  for (const Eigen::Vector3d& v : mesh.vertices) out << "v " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    out << "f " << f[0] + 1 << ' ' << f[1] + 1 << ' ' << f[2] + 1 << '\n';
+  }
+}
+
+void WriteBinaryStl(const geometry::TriangleMesh& mesh, const fs::path& path) {
+  std::ofstream out(path, std::ios::binary);
+  char header[80] = {};
+  out.write(header, 80);
+  const auto count = static_cast<std::uint32_t>(mesh.faces.size());
+  out.write(reinterpret_cast<const char*>(&count), 4);
+  for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
+    float data[12];
+    const Eigen::Vector3d n = mesh.FaceNormal(i);
+    for (int k = 0; k < 3; ++k) data[k] = static_cast<float>(n[k]);
+    for (int c = 0; c < 3; ++c) {
+      for (int k = 0; k < 3; ++k) data[3 + 3 * c + k] = static_cast<float>(mesh.vertices[mesh.faces[i][c]][k]);
+    }
+    out.write(reinterpret_cast<const char*>(data), sizeof(data));
+    const std::uint16_t attribute = 0;
+    out.write(reinterpret_cast<const char*>(&attribute), 2);
+  }
+}
+
+void WriteAsciiStl(const geometry::TriangleMesh& mesh, const fs::path& path) {
+  std::ofstream out(path);
+  out.precision(9);
+  out << "solid test\n";
+  for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
+    const Eigen::Vector3d n = mesh.FaceNormal(i);
+    out << " facet normal " << n.x() << ' ' << n.y() << ' ' << n.z() << "\n  outer loop\n";
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::Vector3d& v = mesh.vertices[mesh.faces[i][c]];
+      out << "   vertex " << v.x() << ' ' << v.y() << ' ' << v.z() << '\n';
+    }
+    out << "  endloop\n endfacet\n";
+  }
+  out << "endsolid test\n";
+}
+
+fs::path AssembliesDir() { return ASSEMBLE_ASSEMBLIES_DIR; }
+fs::path SourceDir() { return ASSEMBLE_SOURCE_DIR; }
+
+CommandResult RunCommand(const std::string& command) {
+  TempDir dir;
+  const std::string full = command + " >" + (dir / "out").string() + " 2>" + (dir / "err").string();
+  const int status = std::system(full.c_str());
+  CommandResult result;
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  result.out = ReadFile(dir / "out");
+  result.err = ReadFile(dir / "err");
+  return result;
+}
+
+}  // namespace assemble::testing

@@ -4,10 +4,15 @@
 #
 #   scripts/fuzz.sh [SECONDS]
 #
-# Exits non-zero when a fuzzer finds a crash, sanitizer report, leak, timeout or out-of-memory;
-# the reproducing inputs are kept in $FUZZ_FINDINGS (default /tmp/fuzz-findings). Reproduce one
-# with: build-fuzz/fuzz/fuzz_mesh_reader /tmp/fuzz-findings/fuzz_mesh_reader-crash-...
-# Environment: FUZZ_BUILD_DIR (default build-fuzz), FUZZ_FINDINGS, FUZZ_JOBS (build jobs, 2).
+# Exits non-zero when a fuzzer finds a crash, sanitizer report, leak (third-party leaks listed in
+# fuzz/lsan.supp aside), timeout (one input over 10 s) or out-of-memory (over 2 GB); the inputs
+# that reproduce them and the fuzzer's log are copied to $FUZZ_FINDINGS (default
+# /tmp/fuzz-findings). Reproduce one with
+#   build-fuzz/fuzz/fuzz_mesh_reader /tmp/fuzz-findings/fuzz_mesh_reader-crash-...
+# Environment:
+#   FUZZ_KEEP_GOING=1  keep fuzzing after a finding (libFuzzer -fork=1 -ignore_crashes=1 ...), to
+#                      collect several findings in one run; the exit status still reports them
+#   FUZZ_BUILD_DIR (default build-fuzz), FUZZ_FINDINGS, FUZZ_JOBS (build jobs, default 2)
 set -euo pipefail
 
 seconds="${1:-30}"
@@ -33,37 +38,47 @@ cmake --build "${build}" -j"${jobs}" --target "${targets[@]}"
 
 scratch="$(mktemp -d "${TMPDIR:-/tmp}/assemble-fuzz-run.XXXXXX")"
 trap 'rm -rf "${scratch}"' EXIT
-mkdir -p "${findings}"
 
 declare -A corpus=([fuzz_mesh_reader]=mesh [fuzz_manifest]=manifest)
+mode_flags=()
+if [[ "${FUZZ_KEEP_GOING:-0}" == 1 ]]; then
+  mode_flags=(-fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
+fi
 status=0
 for target in "${targets[@]}"; do
   kind="${corpus[${target}]}"
-  mkdir -p "${scratch}/${target}/corpus" "${scratch}/${target}/tmp"
-  cp "${root}/fuzz/corpus/${kind}/"* "${scratch}/${target}/corpus/"
-  log="${scratch}/${target}/log.txt"
+  work="${scratch}/${target}"
+  mkdir -p "${work}/corpus" "${work}/tmp" "${work}/artifacts"
+  cp "${root}/fuzz/corpus/${kind}/"* "${work}/corpus/"
+  log="${work}/log.txt"
   echo "== ${target}: ${seconds} s"
-  # The harness's temporary files go to the scratch folder, so a crash leaves nothing behind.
+  # TMPDIR: the harness's temporary files go to the scratch folder, so a crash leaves nothing.
   set +e
-  TMPDIR="${scratch}/${target}/tmp" \
-    ASAN_OPTIONS="detect_leaks=1:abort_on_error=0:${ASAN_OPTIONS:-}" \
+  TMPDIR="${work}/tmp" \
+    ASAN_OPTIONS="detect_leaks=1:${ASAN_OPTIONS:-}" \
+    LSAN_OPTIONS="suppressions=${root}/fuzz/lsan.supp:print_suppressions=0:${LSAN_OPTIONS:-}" \
     UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:${UBSAN_OPTIONS:-}" \
-    "${build}/fuzz/${target}" -max_total_time="${seconds}" -rss_limit_mb=2048 -timeout=30 \
+    "${build}/fuzz/${target}" -max_total_time="${seconds}" -rss_limit_mb=2048 -timeout=10 \
     -max_len=8192 -dict="${root}/fuzz/dict/${kind}.dict" -print_final_stats=1 \
-    -artifact_prefix="${findings}/${target}-" "${scratch}/${target}/corpus" >"${log}" 2>&1
+    -artifact_prefix="${work}/artifacts/${target}-" "${mode_flags[@]}" "${work}/corpus" \
+    >"${log}" 2>&1
   rc=$?
   set -e
-  if ((rc == 0)); then
+  found=("${work}/artifacts/"*)
+  [[ -e "${found[0]}" ]] || found=()
+  if ((rc == 0 && ${#found[@]} == 0)); then
     grep -E '^(#[0-9]+[[:space:]]+DONE|stat::number_of_executed_units|stat::peak_rss_mb)' "${log}" ||
       tail -n 3 "${log}"
-    echo "   corpus: $(ls "${scratch}/${target}/corpus" | wc -l) inputs (scratch copy)"
+    echo "   corpus: $(find "${work}/corpus" -type f | wc -l) inputs (scratch copy, discarded)"
   else
     status=1
-    echo "!! ${target} found a problem (exit ${rc}); log tail:"
+    echo "!! ${target} found ${#found[@]} problem input(s) (libFuzzer exit ${rc}); log tail:"
     tail -n 60 "${log}"
+    mkdir -p "${findings}"
     cp "${log}" "${findings}/${target}-log.txt"
-    echo "!! reproducer(s) and log in ${findings}:"
-    ls -1 "${findings}" | grep "^${target}-" || true
+    ((${#found[@]} == 0)) || cp "${found[@]}" "${findings}/"
+    echo "!! reproducers and log copied to ${findings}:"
+    for f in "${found[@]}"; do echo "   ${findings}/$(basename "${f}")"; done
   fi
 done
 exit "${status}"

@@ -4,6 +4,8 @@
 #include <cctype>
 #include <mutex>
 
+#include <tbb/task_arena.h>
+
 #include "assemble/common/error.h"
 
 namespace assemble::geometry {
@@ -34,6 +36,18 @@ std::optional<Units> ParseUnits(const std::string& text) {
   return std::nullopt;
 }
 
+namespace {
+
+// Runs a cache build in an isolated TBB region: OpenVDB and our loaders use TBB inside, and
+// without isolation a thread waiting in its nested parallel loop could pick up an outer task
+// that asks for the same cache, re-entering std::call_once on the same flag (a deadlock).
+template <typename F>
+void Isolated(F&& build) {
+  tbb::this_task_arena::isolate(std::forward<F>(build));
+}
+
+}  // namespace
+
 struct PartGeometry::Cache {
   std::once_flag mass_once, collision_once, sdf_once, samples_once;
   MassProperties mass;
@@ -53,9 +67,11 @@ PartGeometry::~PartGeometry() = default;
 
 const MassProperties& PartGeometry::mass_properties() const {
   std::call_once(cache_->mass_once, [this] {
-    std::vector<std::string> warnings;
-    cache_->mass = ComputeMassProperties(part_.mesh, part_.mesh_report.topology, &warnings);
-    cache_->AddWarnings(warnings);
+    Isolated([this] {
+      std::vector<std::string> warnings;
+      cache_->mass = ComputeMassProperties(part_.mesh, part_.mesh_report.topology, &warnings);
+      cache_->AddWarnings(warnings);
+    });
   });
   return cache_->mass;
 }
@@ -68,9 +84,11 @@ const CollisionMesh& PartGeometry::collision_mesh() const {
 
 const SignedDistanceField& PartGeometry::sdf() const {
   std::call_once(cache_->sdf_once, [this] {
-    std::vector<std::string> warnings;
-    cache_->sdf = SignedDistanceField::Build(part_.mesh, SdfOptions{}, &warnings);
-    cache_->AddWarnings(warnings);
+    Isolated([this] {
+      std::vector<std::string> warnings;
+      cache_->sdf = SignedDistanceField::Build(part_.mesh, SdfOptions{}, &warnings);
+      cache_->AddWarnings(warnings);
+    });
   });
   return *cache_->sdf;
 }

@@ -125,31 +125,37 @@ InspectReport Inspect(const LoadedAssembly& loaded, const InspectOptions& option
 std::string FormatInspectReport(const InspectReport& r) {
   std::string out;
   const Eigen::Vector3d size = r.bounds_W.sizes();
+  std::size_t id_width = 4;
+  for (const PartSummary& p : r.parts) id_width = std::max(id_width, p.id.size());
   out += fmt::format("assembly   {} ({}), {} parts\n", r.name, r.format, r.parts.size());
-  out += fmt::format("units      {}   up ({:g}, {:g}, {:g})\n", r.units, r.up.x(), r.up.y(), r.up.z());
-  out += fmt::format("size       {:.4g} x {:.4g} x {:.4g}, diagonal {:.4g}\n", size.x(), size.y(),
-                     size.z(), r.diagonal);
+  out += fmt::format("units      {}{}   up ({:g}, {:g}, {:g})\n", r.units,
+                     r.units == "unknown" ? " (give --units m, cm or mm)" : "", r.up.x(), r.up.y(),
+                     r.up.z());
+  out += fmt::format("scale      {:.4g} x {:.4g} x {:.4g} {}, diagonal {:.4g}\n", size.x(), size.y(),
+                     size.z(), r.units == "unknown" ? "units" : r.units, r.diagonal);
   out += "\n";
-  out += fmt::format("{:<22} {:>9} {:>10} {:>6} {:>11} {:>13} {:>32}\n", "part", "triangles",
-                     "watertight", "shells", "volume", "mass from", "bounding box size");
+  out += fmt::format("{:<{}}  {:>9}  {:>12}  {:>6}  {:>11}  {:<12}  {}\n", "part", id_width,
+                     "triangles", "watertight", "shells", "volume", "mass from", "bounding box");
   for (const PartSummary& p : r.parts) {
     const Eigen::Vector3d s = p.bounds_W.sizes();
-    std::string watertight = p.watertight ? "yes" : fmt::format("no ({} open)", p.open_edges);
-    if (!p.watertight && p.open_edges == 0) watertight = "no";
-    out += fmt::format("{:<22} {:>9} {:>10} {:>6} {:>11.5g} {:>13} {:>32}\n", p.id, p.triangles,
-                       watertight, p.shells, p.volume, p.mass_method,
-                       fmt::format("{:.4g} x {:.4g} x {:.4g}", s.x(), s.y(), s.z()));
+    std::string watertight = "yes";
+    if (!p.watertight) {
+      watertight = p.open_edges > 0 ? fmt::format("no ({} open)", p.open_edges) : "no";
+    }
+    out += fmt::format("{:<{}}  {:>9}  {:>12}  {:>6}  {:>11.5g}  {:<12}  {:.4g} x {:.4g} x {:.4g}\n",
+                       p.id, id_width, p.triangles, watertight, p.shells, p.volume, p.mass_method,
+                       s.x(), s.y(), s.z());
   }
   out += "\n";
   if (r.contacts.empty()) {
     out += "no parts touch at the assembled pose\n";
   } else {
-    out += fmt::format("{:<22} {:<22} {:<16} {:>12} {:>12}\n", "part", "part", "contact",
-                       "depth", "gap");
+    out += fmt::format("{:<{}}  {:<{}}  {:<14}  {:>11}  {:>11}\n", "part", id_width, "part",
+                       id_width, "contact", "depth", "gap");
     for (const PairSummary& c : r.contacts) {
-      out += fmt::format("{:<22} {:<22} {:<16} {:>12.4g} {:>12.4g}\n", c.a, c.b,
-                         c.interpenetrating ? "interpenetrate" : "touch", c.penetration_depth,
-                         c.distance);
+      out += fmt::format("{:<{}}  {:<{}}  {:<14}  {:>11.4g}  {:>11.4g}\n", c.a, id_width, c.b,
+                         id_width, c.interpenetrating ? "interpenetrate" : "touch",
+                         c.penetration_depth, c.distance);
     }
     out += fmt::format("(touch: gap up to {:.3g} or overlap up to {:.3g}; depth measured on "
                        "signed distance fields)\n",

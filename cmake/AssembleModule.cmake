@@ -2,7 +2,8 @@
 
 add_library(assemble_build_flags INTERFACE)
 target_compile_options(assemble_build_flags INTERFACE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wnon-virtual-dtor>
+  $<$<CXX_COMPILER_ID:GNU>:-Wshadow=local>)
 if(ASSEMBLE_WERROR)
   target_compile_options(assemble_build_flags INTERFACE -Werror)
 endif()

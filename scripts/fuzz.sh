@@ -67,8 +67,9 @@ for target in "${targets[@]}"; do
   found=("${work}/artifacts/"*)
   [[ -e "${found[0]}" ]] || found=()
   if ((rc == 0 && ${#found[@]} == 0)); then
-    grep -E '^(#[0-9]+[[:space:]]+DONE|stat::number_of_executed_units|stat::peak_rss_mb)' "${log}" ||
-      tail -n 3 "${log}"
+    summary="$(grep -aoE '#[0-9]+[[:space:]]+DONE .*|#[0-9]+: cov: .*' "${log}" | tail -n 1 || true)"
+    echo "   ${summary:-$(tail -n 1 "${log}")}"
+    grep -aE '^stat::(number_of_executed_units|peak_rss_mb)' "${log}" | sed 's/^/   /' || true
     echo "   corpus: $(find "${work}/corpus" -type f | wc -l) inputs (scratch copy, discarded)"
   else
     status=1

@@ -116,6 +116,18 @@ TEST_F(BadMeshTest, BinaryGarbage) {
   }
 }
 
+TEST_F(BadMeshTest, PlyHeaderWithoutEnd) {
+  // assimp loops forever on this one; the reader must refuse it first.
+  ExpectError("noend.ply", "ply\nformat ascii 1.0\n", "no 'end_header' line");
+  ExpectError("notply.ply", "solid x\n", "not a PLY file");
+  MeshReadOptions options;
+  options.max_triangles = 10;
+  ExpectError("many.ply",
+              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nelement face 1000\n"
+              "property list uchar int vertex_indices\nend_header\n",
+              "has 1000 triangles", options);
+}
+
 TEST_F(BadMeshTest, TruncatedFiles) {
   TempDir dir;
   const TriangleMesh box = MakeBox({1, 1, 1});

@@ -14,13 +14,15 @@ namespace assemble::geometry {
 struct SdfOptions {
   /// Voxel edge length in mesh units; 0 means `diagonal / resolution`.
   double voxel_size = 0;
-  /// Voxels across the mesh's bounding-box diagonal when voxel_size is 0.
-  double resolution = 400;
+  /// Voxels across the mesh's bounding-box diagonal when voxel_size is 0. Lookups are accurate
+  /// to a small fraction of a voxel near the surface (trilinear on exact distances), so tight fits
+  /// need no finer grid; the build time grows with the square of this.
+  double resolution = 256;
   /// Narrow band outside the surface, in voxels: distances beyond it read as the band's edge.
   double exterior_band_voxels = 3;
   /// Band inside the surface, as a fraction of the diagonal (at least 3 voxels): the deepest
   /// penetration the field measures exactly; deeper points read as the band's edge (still < 0).
-  double interior_band_relative = 0.02;
+  double interior_band_relative = 0.01;
 };
 
 /// Result of a signed-distance lookup: distance (positive outside, negative inside) and its

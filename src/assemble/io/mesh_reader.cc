@@ -108,6 +108,33 @@ std::size_t CountStlTriangles(const fs::path& path, std::uintmax_t file_size) {
   return facets;
 }
 
+// assimp 5.2's PLY reader never returns on a header without `end_header` (found by fuzzing), so
+// the header is checked here first: the `ply` magic, an `end_header` line within the first 64 KiB,
+// and the face count against the triangle limit (each face is at least one triangle).
+void ScanPly(const fs::path& path, const MeshReadOptions& options) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  std::size_t read = 0;
+  bool first = true;
+  while (std::getline(in, line) && read < 65536) {
+    read += line.size() + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (first) {
+      if (line != "ply") Fail(path, "not a PLY file (the first line must be 'ply')");
+      first = false;
+      continue;
+    }
+    if (line == "end_header") return;
+    std::istringstream fields(line);
+    std::string keyword, element;
+    std::size_t count = 0;
+    if (fields >> keyword >> element >> count && keyword == "element" && element == "face") {
+      CheckTriangleLimit(path, count, options);
+    }
+  }
+  Fail(path, "malformed PLY header: no 'end_header' line");
+}
+
 void Validate(const fs::path& path, const TriangleMesh& mesh) {
   if (mesh.faces.empty()) Fail(path, "contains no triangles");
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
@@ -236,6 +263,8 @@ TriangleMesh ReadMesh(const fs::path& path, const MeshReadOptions& options) {
     CheckTriangleLimit(path, ScanObj(path), options);
   } else if (extension == ".stl") {
     CheckTriangleLimit(path, CountStlTriangles(path, size), options);
+  } else if (extension == ".ply") {
+    ScanPly(path, options);
   }
   TriangleMesh mesh = extension == ".obj" ? ReadObj(path) : ReadWithAssimp(path);
   CheckTriangleLimit(path, mesh.faces.size(), options);

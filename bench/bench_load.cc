@@ -9,11 +9,6 @@
 //
 // Every folder is measured in a fresh child process (this program re-executed with --row), so the
 // peak RSS of a row is that assembly's own and not the largest of the rows before it.
-#include <sched.h>
-#include <spawn.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
@@ -31,8 +26,7 @@
 #include "assemble/common/error.h"
 #include "assemble/common/timer.h"
 #include "assemble/io/assembly_loader.h"
-
-extern char** environ;
+#include "bench/bench_util.h"
 
 namespace assemble::bench {
 namespace {
@@ -49,48 +43,6 @@ constexpr const char* kTableHeader =
     "| assembly | parts | triangles | load ms | mass ms | BVH ms | samples ms | SDF ms | total ms "
     "| peak RSS MB | RSS +MB | warnings | target |\n"
     "|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|\n";
-
-std::string CpuModel() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.starts_with("model name")) {
-      const std::size_t colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
-    }
-  }
-  return "unknown CPU";
-}
-
-int UsableCpus() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  if (sched_getaffinity(0, sizeof(set), &set) == 0) return CPU_COUNT(&set);
-  return static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN));
-}
-
-// Current resident set size, from /proc/self/statm (second field, in pages).
-double ResidentMb() {
-  std::ifstream statm("/proc/self/statm");
-  long total_pages = 0, resident_pages = 0;
-  statm >> total_pages >> resident_pages;
-  return static_cast<double>(resident_pages) * static_cast<double>(sysconf(_SC_PAGESIZE)) /
-         (1024.0 * 1024.0);
-}
-
-// Peak resident set size of this process (ru_maxrss is in KiB on Linux).
-double PeakRssMb() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;
-}
-
-// "source/assembly" from the folder's last two components.
-std::string Label(const fs::path& folder) {
-  fs::path p = fs::absolute(folder).lexically_normal();
-  if (p.filename().empty()) p = p.parent_path();
-  return (p.parent_path().filename() / p.filename()).generic_string();
-}
 
 // Builds one cache of every part in parallel, as a caller that needs it for all parts would.
 // Returns the wall time of the whole loop; `part_ms` receives each part's own call time.
@@ -170,33 +122,6 @@ int MeasureOne(const fs::path& folder, bool per_part) {
   }
 }
 
-// Runs `bench_load --row folder` in a child process and waits for it. Returns its exit status.
-int MeasureInChild(const char* self, const fs::path& folder, bool per_part) {
-  std::fflush(stdout);
-  std::string self_name = self, row_flag = "--row", folder_arg = folder.string();
-  std::string per_part_flag = "--per-part";
-  char* child_argv[] = {self_name.data(), row_flag.data(), folder_arg.data(),
-                        per_part ? per_part_flag.data() : nullptr, nullptr};
-  pid_t pid = 0;
-  const int spawn_error =
-      posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, child_argv, environ);
-  if (spawn_error != 0) {
-    std::printf("| %s | failed: cannot start a child process: %s |\n", Label(folder).c_str(),
-                std::strerror(spawn_error));
-    return 3;
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return 3;
-  }
-  if (WIFSIGNALED(status)) {
-    std::printf("| %s | crashed: signal %d (%s) |\n", Label(folder).c_str(), WTERMSIG(status),
-                strsignal(WTERMSIG(status)));
-    return 3;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 3;
-}
-
 int Main(int argc, char** argv) {
   bool per_part = false;
   std::optional<fs::path> row_folder;
@@ -240,7 +165,9 @@ int Main(int argc, char** argv) {
                   folder.string().c_str());
       continue;
     }
-    const int status = MeasureInChild(argv[0], folder, per_part);
+    std::vector<std::string> args = {"--row", folder.string()};
+    if (per_part) args.push_back("--per-part");
+    const int status = RunSelfInChild(args, Label(folder));
     if (status != 0) result = status;
   }
   return result;

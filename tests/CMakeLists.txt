@@ -32,3 +32,8 @@ assemble_add_test(cli_test SOURCES cli/cli_test.cc LABELS unit DEPS assemble::io
 add_dependencies(cli_test assemble)
 assemble_add_test(real_assemblies_test SOURCES io/real_assemblies_test.cc LABELS slow
   DEPS assemble::io)
+assemble_add_test(physics_test SOURCES physics/push_simulator_test.cc LABELS unit DEPS assemble::physics)
+assemble_add_test(physics_slow_test SOURCES physics/push_simulator_slow_test.cc LABELS slow
+  DEPS assemble::physics assemble::io)
+assemble_add_test(disassembly_test SOURCES disassembly/planner_test.cc LABELS unit
+  DEPS assemble::disassembly)

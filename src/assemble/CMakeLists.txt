@@ -1,4 +1,6 @@
 add_subdirectory(common)
 add_subdirectory(geometry)
+add_subdirectory(physics)
 add_subdirectory(io)
+add_subdirectory(disassembly)
 add_subdirectory(cli)

@@ -72,6 +72,42 @@ TEST(CliTest, InterpenetratingPartsAreUnusable) {
   EXPECT_EQ(nlohmann::json::parse(testing::ReadFile(dir / "r.json"))["usable"], false);
 }
 
+TEST(CliTest, DisassembleTheBundledExample) {
+  TempDir dir;
+  const CommandResult r = RunCommand(Assemble(
+      "disassemble --all " + (testing::SourceDir() / "examples" / "beam").string() + " --json " +
+      (dir / "d.json").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("status     solved"), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadFile(dir / "d.json"));
+  EXPECT_EQ(j["format"], "assemble-disassembly/1");
+  EXPECT_EQ(j["sequence"].size(), 5u);
+  EXPECT_EQ(j["removals"].size(), 4u);
+  EXPECT_GT(j["enumeration"]["num_sequences"].get<double>(), 0);
+  // The base part (first in assembly order) is the one that stays.
+  EXPECT_EQ(j["sequence"][0], j["removal_order"][4]);
+  for (const auto& removal : j["removals"]) {
+    EXPECT_GE(removal["path"].size(), 2u);
+    EXPECT_EQ(removal["path"][0].size(), 4u);
+  }
+}
+
+TEST(CliTest, DisassembleExitsOneWhenNoSequenceExists) {
+  TempDir dir;
+  // Two square rings linked like chain links.
+  const geometry::TriangleMesh ring = geometry::MakeTube(6, 10, 2, 4);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translate(Eigen::Vector3d(8, 0, 0));
+  X.rotate(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()));
+  testing::WriteObj(ring, dir / "a.obj");
+  testing::WriteObj(ring.Transformed(X), dir / "b.obj");
+  const CommandResult r = RunCommand(Assemble("disassemble --no-physics " + dir.path().string()));
+  EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
+  EXPECT_NE(r.err.find("no feasible disassembly sequence"), std::string::npos) << r.err;
+  ExpectBadInput(RunCommand(Assemble("disassemble " + (dir / "nothing").string())),
+                 "no such file or folder");
+}
+
 TEST(CliTest, UsageErrorsExitTwo) {
   EXPECT_EQ(RunCommand(Assemble("")).exit_code, 2);
   EXPECT_EQ(RunCommand(Assemble("frobnicate")).exit_code, 2);

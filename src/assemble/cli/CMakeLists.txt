@@ -1,3 +1,3 @@
-add_executable(assemble main.cc inspect_command.cc)
-target_link_libraries(assemble PRIVATE assemble::io CLI11::CLI11 assemble_build_flags)
+add_executable(assemble main.cc disassemble_command.cc inspect_command.cc)
+target_link_libraries(assemble PRIVATE assemble::io assemble::disassembly CLI11::CLI11 assemble_build_flags)
 set_target_properties(assemble PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -18,5 +18,6 @@ inline constexpr int kExitInternal = 3;
 using Runner = std::function<int()>;
 
 Runner AddInspectCommand(CLI::App& app);
+Runner AddDisassembleCommand(CLI::App& app);
 
 }  // namespace assemble::cli

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   std::map<CLI::App*, cli::Runner> runners;
   const auto add = [&](cli::Runner runner) { runners[app.get_subcommands({}).back()] = runner; };
   add(cli::AddInspectCommand(app));
+  add(cli::AddDisassembleCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -1,4 +1,4 @@
 assemble_add_module(common
-  SOURCES error.cc log.cc progress.cc
+  SOURCES error.cc interrupt.cc log.cc progress.cc
   PUBLIC_DEPS fmt::fmt
   PRIVATE_DEPS spdlog::spdlog)

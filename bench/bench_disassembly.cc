@@ -1,0 +1,123 @@
+// bench_disassembly: the sequence level on real assemblies, as a Markdown table. One row per
+// assembly and direction set (the paper's inertia axes, and the Assemble-Them-All world-axes
+// baseline): time to the first sequence, time to enumerate every feasible sequence, their number,
+// removal queries answered by the oracle and by the caches, simulations, peak memory.
+//
+//   bench_disassembly [--time-limit S] [FOLDER...]   default: every assembly under
+//                                                    ASSEMBLE_ASSEMBLIES_DIR
+//   bench_disassembly --row FOLDER DIRECTIONS S      one row, in this process
+//
+// Each row runs in a fresh child process so that its peak RSS is its own.
+#include <cstdio>
+#include <filesystem>
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include <tbb/task_arena.h>
+
+#include "assemble/common/error.h"
+#include "assemble/common/timer.h"
+#include "assemble/disassembly/planner.h"
+#include "assemble/io/assembly_loader.h"
+#include "bench/bench_util.h"
+
+namespace assemble::bench {
+namespace {
+
+namespace fs = std::filesystem;
+using disassembly::DirectionSet;
+using disassembly::DisassemblyResult;
+using disassembly::PlanStatus;
+
+int MeasureRow(const fs::path& folder, const std::string& directions, double time_limit) {
+  try {
+    const Stopwatch setup_clock;
+    const io::LoadedAssembly loaded = io::LoadAssembly(folder);
+    disassembly::RemovalOptions options;
+    options.directions = directions == "world" ? DirectionSet::kWorldAxes : DirectionSet::kInertiaAxes;
+    const disassembly::PhysicsRemovalOracle oracle(loaded.assembly, options);
+    const double setup_ms = setup_clock.ElapsedMs();
+    disassembly::PlannerOptions planner;
+    planner.time_limit_s = time_limit;
+    const disassembly::AlwaysExecutable exec;
+    const DisassemblyResult first = PlanDisassembly(loaded.assembly, oracle, exec, planner);
+    planner.enumerate_all = true;
+    // Enumeration on a fresh oracle-cache run (the planner's caches live per call).
+    const DisassemblyResult all = PlanDisassembly(loaded.assembly, oracle, exec, planner);
+    const disassembly::PlannerStats& s = all.stats;
+    const std::string sequences =
+        all.status == PlanStatus::kSolved ? fmt::format("{:.0f}", all.num_sequences)
+                                          : disassembly::ToString(all.status);
+    std::printf("| %s | %zu | %s | %.0f | %s | %.0f | %.0f | %s | %zu | %zu / %zu | %zu | %zu | %zu | %.0f |\n",
+                Label(folder).c_str(), loaded.assembly.num_parts(), directions.c_str(), setup_ms,
+                disassembly::ToString(first.status), first.stats.time_ms, s.time_ms,
+                sequences.c_str(), s.states, s.oracle_calls, s.removal_queries,
+                s.cache_hits_success + s.cache_hits_failure, s.simulations, s.exec_rejections,
+                PeakRssMb());
+    return first.status == PlanStatus::kSolved ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::printf("| %s | failed: %s |\n", Label(folder).c_str(), e.what());
+    return 3;
+  }
+}
+
+std::vector<fs::path> AllAssemblies() {
+  std::vector<fs::path> folders;
+  std::error_code ec;
+  const fs::path root = ASSEMBLE_ASSEMBLIES_DIR;
+  if (!fs::is_directory(root, ec)) return folders;
+  for (const auto& source : fs::directory_iterator(root)) {
+    if (!source.is_directory()) continue;
+    for (const auto& assembly : fs::directory_iterator(source.path())) {
+      if (assembly.is_directory()) folders.push_back(assembly.path());
+    }
+  }
+  std::sort(folders.begin(), folders.end());
+  return folders;
+}
+
+int Main(int argc, char** argv) {
+  double time_limit = 120;
+  std::vector<fs::path> folders;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--row" && i + 3 < argc) {
+      return MeasureRow(argv[i + 1], argv[i + 2], std::stod(argv[i + 3]));
+    } else if (arg == "--time-limit" && i + 1 < argc) {
+      time_limit = std::stod(argv[++i]);
+    } else if (arg.starts_with("-")) {
+      std::printf("usage: %s [--time-limit SECONDS] [ASSEMBLY_FOLDER...]\n", argv[0]);
+      return arg == "--help" || arg == "-h" ? 0 : 2;
+    } else {
+      folders.emplace_back(arg);
+    }
+  }
+  if (folders.empty()) folders = AllAssemblies();
+  std::printf("## bench_disassembly\n\n");
+  std::printf("machine: %s, %d usable CPUs (TBB concurrency %d)\n\n", CpuModel().c_str(),
+              UsableCpus(), tbb::this_task_arena::max_concurrency());
+  std::printf(
+      "targets: every assembly solved; first sequence < 1 s median; full enumeration < 10 s for "
+      "up to 9 parts. setup = load + SDFs, BVHs, samples and initial overlaps; first and all "
+      "exclude setup. time limit %.0f s per plan.\n\n",
+      time_limit);
+  std::printf(
+      "| assembly | parts | directions | setup ms | first | first ms | all ms | sequences | states "
+      "| oracle calls / queries | saved by cache | simulations | exec rejected | peak RSS MB |\n"
+      "|---|--:|---|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+  int result = 0;
+  for (const fs::path& folder : folders) {
+    for (const char* directions : {"inertia", "world"}) {
+      const int status = RunSelfInChild({"--row", folder.string(), directions, fmt::format("{}", time_limit)},
+                                        Label(folder));
+      if (status > 1) result = status;
+    }
+  }
+  return result;
+}
+
+}  // namespace
+}  // namespace assemble::bench
+
+int main(int argc, char** argv) { return assemble::bench::Main(argc, argv); }

@@ -1,0 +1,432 @@
+#include "assemble/disassembly/removal.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "assemble/common/error.h"
+#include "assemble/geometry/collision.h"
+#include "assemble/geometry/penetration.h"
+#include "assemble/geometry/sampling.h"
+#include "assemble/physics/push_simulator.h"
+
+namespace assemble::disassembly {
+using geometry::Assembly;
+using geometry::PartGeometry;
+using geometry::SignedDistanceField;
+
+const char* ToString(RemovalMethod method) {
+  switch (method) {
+    case RemovalMethod::kTranslation: return "translation";
+    case RemovalMethod::kPhysics: return "physics";
+  }
+  return "unknown";
+}
+
+namespace {
+
+Eigen::AlignedBox3d TransformedBox(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& X) {
+  Eigen::AlignedBox3d result;
+  for (int c = 0; c < 8; ++c) {
+    result.extend(X * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
+  }
+  return result;
+}
+
+// True when the boxes are at least `gap` apart along some axis.
+bool Separated(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b, double gap) {
+  for (int k = 0; k < 3; ++k) {
+    if (a.min()[k] >= b.max()[k] + gap || b.min()[k] >= a.max()[k] + gap) return true;
+  }
+  return false;
+}
+
+void AddDirection(std::vector<Eigen::Vector3d>* directions, const Eigen::Vector3d& d) {
+  if (!(d.norm() > 1e-9) || !d.allFinite()) return;
+  const Eigen::Vector3d u = d.normalized();
+  for (const Eigen::Vector3d& e : *directions) {
+    if (e.dot(u) > std::cos(1.0 * M_PI / 180.0)) return;  // within 1°: a duplicate
+  }
+  directions->push_back(u);
+}
+
+}  // namespace
+
+struct PhysicsRemovalOracle::Model {
+  const Assembly* assembly = nullptr;
+  RemovalOptions options;
+  double diagonal = 0;
+  double tolerance = 0;  // global penetration tolerance (length)
+  double clearance = 0;
+  struct PartData {
+    std::vector<Eigen::Vector3d> samples;  // part frame
+    Eigen::AlignedBox3d bounds_P;
+    Eigen::AlignedBox3d bounds_W;  // at the assembled pose
+    double tolerance = 0;          // global tolerance, at least half this part's SDF voxel
+    std::vector<Eigen::Vector3d> sweep_directions;
+    std::vector<Eigen::Vector3d> push_axes;  // unit axes for forces and screw torques
+  };
+  std::vector<PartData> parts;
+  std::vector<std::vector<double>> initial_overlap;  // [a][b], symmetric
+
+  // Penetration of `moving` into `fixed` (and back) tolerated during a motion, on top of what
+  // each sample already had at the start (see Baseline).
+  double Allowed(std::size_t moving, std::size_t fixed) const {
+    return std::max(parts[moving].tolerance, parts[fixed].tolerance);
+  }
+
+  // Overlap present at the start pose is forgiven per sample: each contact sample may stay as
+  // deep as it started, and that allowance only shrinks as it moves out (it never grows back).
+  // A sample that starts beyond the field's interior band cannot be measured and is not tracked
+  // until it reads inside the band. This is what lets the Factory nut, whose thread crests sit
+  // 0.74 mm inside the bolt as modelled, be tested at all without letting it slide through the
+  // threads: every other sample, and every crest once it moves, is held to the tolerance.
+  struct Baseline {
+    bool initialized = false;
+    // [static index in `others` order][sample]: moving samples in the static field, then the
+    // static's samples in the moving field.
+    std::vector<std::vector<double>> moving_allowance, static_allowance;
+  };
+
+  struct Probe {
+    double excess = -std::numeric_limits<double>::infinity();  // > 0: blocked
+    std::size_t worst = 0;
+    double min_distance = std::numeric_limits<double>::infinity();
+  };
+
+  Probe ProbePose(std::size_t moving, const Eigen::Isometry3d& X_WM, PartSet others,
+                  Baseline* baseline) const {
+    Probe probe;
+    const PartData& m = parts[moving];
+    const PartGeometry& mg = assembly->geometry(moving);
+    const Eigen::AlignedBox3d box_W = TransformedBox(m.bounds_P, X_WM);
+    const std::vector<std::size_t> statics = Members(others);
+    if (!baseline->initialized) {
+      baseline->moving_allowance.assign(statics.size(), {});
+      baseline->static_allowance.assign(statics.size(), {});
+    }
+    std::optional<SignedDistanceField::Query> moving_query;
+    // Depth of one sample beyond its allowance; updates the allowance.
+    auto excess_of = [&](double phi, double band, std::vector<double>& allowance, std::size_t i) {
+      const bool saturated = phi <= -0.98 * band;
+      if (!baseline->initialized) {
+        allowance[i] = saturated ? std::numeric_limits<double>::infinity() : std::max(0.0, -phi);
+        return -std::numeric_limits<double>::infinity();
+      }
+      if (saturated) {
+        // Deeper than the field measures: blocked unless it started (and stayed) that deep.
+        return std::isinf(allowance[i]) ? -std::numeric_limits<double>::infinity()
+                                        : std::numeric_limits<double>::infinity();
+      }
+      allowance[i] = std::min(allowance[i], std::max(0.0, -phi));
+      return -phi - allowance[i];
+    };
+    for (std::size_t k = 0; k < statics.size(); ++k) {
+      const std::size_t s = statics[k];
+      const PartData& sd = parts[s];
+      const SignedDistanceField& static_sdf = assembly->geometry(s).sdf();
+      std::vector<double>& moving_allowance = baseline->moving_allowance[k];
+      std::vector<double>& static_allowance = baseline->static_allowance[k];
+      if (!baseline->initialized) {
+        moving_allowance.assign(m.samples.size(), 0.0);
+        static_allowance.assign(sd.samples.size(), 0.0);
+      }
+      const double band = std::max(static_sdf.exterior_band(), mg.sdf().exterior_band());
+      if (baseline->initialized && Separated(box_W, sd.bounds_W, band)) continue;
+      const Eigen::Isometry3d& X_WS = assembly->part(s).X_WP;
+      const Eigen::Isometry3d X_SM = X_WS.inverse() * X_WM;
+      const SignedDistanceField::Query static_query(static_sdf);
+      double deepest = -std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i < m.samples.size(); ++i) {
+        const Eigen::Vector3d q = X_SM * m.samples[i];
+        if (sd.bounds_P.exteriorDistance(q) > band) {
+          moving_allowance[i] = std::min(moving_allowance[i], 0.0);
+          continue;
+        }
+        const double phi = static_query.Distance(q);
+        probe.min_distance = std::min(probe.min_distance, phi);
+        deepest = std::max(deepest, excess_of(phi, static_sdf.interior_band(), moving_allowance, i));
+      }
+      // The reverse: the static part's samples near the moving part, in its field.
+      if (!moving_query) moving_query.emplace(mg.sdf());
+      const Eigen::Isometry3d X_MS = X_SM.inverse();
+      for (std::size_t i = 0; i < sd.samples.size(); ++i) {
+        const Eigen::Vector3d q = X_MS * sd.samples[i];
+        if (m.bounds_P.exteriorDistance(q) > band) {
+          static_allowance[i] = std::min(static_allowance[i], 0.0);
+          continue;
+        }
+        const double phi = moving_query->Distance(q);
+        probe.min_distance = std::min(probe.min_distance, phi);
+        deepest = std::max(deepest, excess_of(phi, mg.sdf().interior_band(), static_allowance, i));
+      }
+      if (deepest - Allowed(moving, s) > probe.excess) {
+        probe.excess = deepest - Allowed(moving, s);
+        probe.worst = s;
+      }
+    }
+    baseline->initialized = true;
+    return probe;
+  }
+
+  bool Clear(std::size_t moving, const Eigen::Isometry3d& X_WM, PartSet others) const {
+    const Eigen::AlignedBox3d box_W = TransformedBox(parts[moving].bounds_P, X_WM);
+    for (std::size_t s : Members(others)) {
+      if (!Separated(box_W, parts[s].bounds_W, clearance)) return false;
+    }
+    return true;
+  }
+
+  // Straight-line sweep along `d` until clear; conservative advancement on the SDF distances.
+  Removal Sweep(std::size_t moving, PartSet others, const Eigen::Vector3d& d) const {
+    Removal removal;
+    removal.method = RemovalMethod::kTranslation;
+    removal.direction_W = d;
+    removal.translation_sweeps = 1;
+    const Eigen::Isometry3d X_start = assembly->part(moving).X_WP;
+    Eigen::Isometry3d X = X_start;
+    // Between two checks no sample moves more than half the allowed penetration.
+    const double min_step = 0.5 * parts[moving].tolerance;
+    const double max_travel = 3 * diagonal;
+    double travelled = 0;
+    Baseline baseline;
+    ProbePose(moving, X, others, &baseline);
+    while (travelled <= max_travel) {
+      const Probe probe = ProbePose(moving, X, others, &baseline);
+      if (probe.excess > 0) {
+        removal.blockers |= Bit(probe.worst);
+        return removal;
+      }
+      if (Clear(moving, X, others)) {
+        removal.feasible = true;
+        removal.path_W = {X_start, X};
+        return removal;
+      }
+      // A sample at distance φ can move φ without entering; touching contacts advance by the
+      // minimum step and are re-checked, so sliding along a face is allowed within tolerance.
+      double step = std::isfinite(probe.min_distance) ? std::max(min_step, probe.min_distance)
+                                                      : clearance;
+      step = std::min(step, 0.05 * diagonal);
+      X.translation() += step * d;
+      travelled += step;
+    }
+    return removal;
+  }
+};
+
+PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const RemovalOptions& options)
+    : model_(std::make_unique<Model>()) {
+  Model& m = *model_;
+  const std::size_t n = assembly.num_parts();
+  ASSEMBLE_THROW_UNLESS(n <= kMaxParts, "disassembly supports at most {} parts, got {}", kMaxParts, n);
+  m.assembly = &assembly;
+  m.options = options;
+  m.diagonal = assembly.Diagonal();
+  m.tolerance = options.penetration_tolerance_relative * m.diagonal;
+  m.clearance = options.clearance_relative * m.diagonal;
+  m.parts.resize(n);
+  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) {
+    Model::PartData& pd = m.parts[i];
+    const PartGeometry& g = assembly.geometry(i);
+    const geometry::Part& part = assembly.part(i);
+    pd.samples = geometry::SampleSurfaceUniform(part.mesh, static_cast<std::size_t>(options.samples_per_part),
+                                                /*seed=*/i + 1)
+                     .points;
+    for (const Eigen::Vector3d& p : g.samples().points) pd.samples.push_back(p);
+    pd.bounds_P = part.mesh.Bounds();
+    pd.bounds_W = TransformedBox(pd.bounds_P, part.X_WP);
+    pd.tolerance = std::max(m.tolerance, 0.5 * g.sdf().voxel_size());
+    g.collision_mesh();
+  });
+  // Overlaps already present at the assembled pose are allowed (measured, per pair).
+  m.initial_overlap.assign(n, std::vector<double>(n, 0.0));
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = a + 1; b < n; ++b) {
+      if (!Separated(m.parts[a].bounds_W, m.parts[b].bounds_W, 0)) pairs.emplace_back(a, b);
+    }
+  }
+  tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
+    const auto [a, b] = pairs[k];
+    const double depth = geometry::PenetrationDepth(assembly.geometry(a), assembly.part(a).X_WP,
+                                                    assembly.geometry(b), assembly.part(b).X_WP);
+    m.initial_overlap[a][b] = m.initial_overlap[b][a] = depth;
+  });
+  // Candidate directions.
+  for (std::size_t i = 0; i < n; ++i) {
+    Model::PartData& pd = m.parts[i];
+    const geometry::Part& part = assembly.part(i);
+    const Eigen::Matrix3d axes_W =
+        part.X_WP.linear() * assembly.geometry(i).mass_properties().principal_axes;
+    std::vector<Eigen::Vector3d>& dirs = pd.sweep_directions;
+    if (options.directions == DirectionSet::kWorldAxes) {
+      for (int k = 0; k < 3; ++k) {
+        for (double s : {1.0, -1.0}) {
+          AddDirection(&dirs, s * Eigen::Vector3d::Unit(k));
+          pd.push_axes.push_back(s * Eigen::Vector3d::Unit(k));
+        }
+      }
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) {
+      for (double s : {1.0, -1.0}) {
+        AddDirection(&dirs, s * axes_W.col(k));
+        pd.push_axes.push_back(s * axes_W.col(k));
+      }
+    }
+    for (int k = 0; k < 3; ++k) {
+      for (double s : {1.0, -1.0}) AddDirection(&dirs, s * Eigen::Vector3d::Unit(k));
+    }
+    // Contact normals at the assembled pose: the static parts' SDF gradients at the moving
+    // part's samples that touch them point away from each contact; their sum moves away from all.
+    Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
+    for (std::size_t s = 0; s < n; ++s) {
+      if (s == i || Separated(pd.bounds_W, m.parts[s].bounds_W, m.clearance)) continue;
+      const Eigen::Isometry3d X_SM = assembly.part(s).X_WP.inverse() * part.X_WP;
+      const SignedDistanceField::Query query(assembly.geometry(s).sdf());
+      const double touch = 2 * assembly.geometry(s).sdf().voxel_size();
+      Eigen::Vector3d sum_s = Eigen::Vector3d::Zero();
+      for (std::size_t k = 0; k < pd.samples.size(); k += 4) {
+        const geometry::SdfSample sample = query.Evaluate(X_SM * pd.samples[k]);
+        if (sample.distance < touch && sample.gradient.norm() > 0.5) {
+          sum_s += assembly.part(s).X_WP.linear() * sample.gradient.normalized();
+        }
+      }
+      if (sum_s.norm() > 0) {
+        AddDirection(&dirs, sum_s);
+        normal_sum += sum_s.normalized();
+      }
+    }
+    AddDirection(&dirs, normal_sum);
+    // Diagonals of the principal axes: an L-shaped slot needs two axes at once.
+    for (int a = 0; a < 3; ++a) {
+      for (int b = a + 1; b < 3; ++b) {
+        for (double sa : {1.0, -1.0}) {
+          for (double sb : {1.0, -1.0}) AddDirection(&dirs, sa * axes_W.col(a) + sb * axes_W.col(b));
+        }
+      }
+    }
+  }
+}
+
+PhysicsRemovalOracle::~PhysicsRemovalOracle() = default;
+
+double PhysicsRemovalOracle::penetration_tolerance() const { return model_->tolerance; }
+double PhysicsRemovalOracle::initial_overlap(std::size_t a, std::size_t b) const {
+  return model_->initial_overlap.at(a).at(b);
+}
+const std::vector<Eigen::Vector3d>& PhysicsRemovalOracle::sweep_directions(std::size_t part) const {
+  return model_->parts.at(part).sweep_directions;
+}
+
+Removal PhysicsRemovalOracle::TryRemove(std::size_t part, PartSet others) const {
+  const Model& m = *model_;
+  others &= ~Bit(part);
+  Removal failure;
+  // 1. Straight translations, in order; the first that clears wins.
+  for (const Eigen::Vector3d& d : m.parts[part].sweep_directions) {
+    Removal sweep = m.Sweep(part, others, d);
+    failure.translation_sweeps += sweep.translation_sweeps;
+    failure.blockers |= sweep.blockers;
+    if (sweep.feasible) {
+      sweep.translation_sweeps = failure.translation_sweeps;
+      return sweep;
+    }
+  }
+  if (!m.options.use_physics) return failure;
+
+  // 2. Pushes: force f = m e_j along each ± axis, alone and with a screw torque ± about e_j
+  //    (torque scaled like the force: the moment about e_j times e_j per unit length), and for
+  //    the inertia-axis set also along the diagonals of two axes.
+  const geometry::MassProperties& mass = m.assembly->geometry(part).mass_properties();
+  const Eigen::Isometry3d& X_WP = m.assembly->part(part).X_WP;
+  struct Push {
+    Eigen::Vector3d force, torque;
+  };
+  std::vector<Push> pushes;
+  const std::vector<Eigen::Vector3d>& axes = m.parts[part].push_axes;
+  for (const Eigen::Vector3d& e : axes) pushes.push_back({mass.volume * e, Eigen::Vector3d::Zero()});
+  // Screw torques about each axis, scaled by the moment of inertia so that, in the overdamped
+  // dynamics (twist = mobility × wrench), the commanded rotation is one turn per 1/16 of the part's
+  // size of travel: the order of common thread pitches (an M16 nut: 2 mm on a 39 mm part). The
+  // thread's flanks correct the rest.
+  const double pitch = m.assembly->part(part).mesh.Diagonal() / 16.0;
+  for (const Eigen::Vector3d& e : axes) {
+    const Eigen::Vector3d e_P = X_WP.linear().transpose() * e;
+    const double moment = e_P.dot(mass.inertia * e_P);
+    for (double s : {1.0, -1.0}) {
+      pushes.push_back({mass.volume * e, s * moment * (2 * M_PI / pitch) * e});
+    }
+  }
+  if (m.options.directions == DirectionSet::kInertiaAxes) {
+    for (std::size_t a = 0; a < axes.size(); a += 2) {
+      for (std::size_t b = a + 2; b < axes.size(); b += 2) {
+        for (double sa : {1.0, -1.0}) {
+          for (double sb : {1.0, -1.0}) {
+            pushes.push_back({mass.volume * (sa * axes[a] + sb * axes[b]).normalized(),
+                              Eigen::Vector3d::Zero()});
+          }
+        }
+      }
+    }
+  }
+  std::vector<physics::StaticBody> statics;
+  for (std::size_t s : Members(others)) {
+    physics::StaticBody body;
+    body.geometry = &m.assembly->geometry(s);
+    body.X_WS = m.assembly->part(s).X_WP;
+    // The initial overlap is forgiven by the simulator itself (forgive_initial_overlap).
+    body.allowed_penetration = m.Allowed(part, s) - m.parts[part].tolerance;
+    statics.push_back(body);
+  }
+  physics::PushOptions base;
+  base.penetration_tolerance = m.parts[part].tolerance;
+  base.step_length = 2 * m.parts[part].tolerance;
+  base.max_steps = 40000;
+  base.clearance = m.clearance;
+  base.max_travel = 3 * m.diagonal;
+  base.path_resolution = 0.01 * m.diagonal;
+  // Pushes run in parallel batches of the machine's width, in a fixed order; the first success
+  // in that order wins, and later batches are not run.
+  const std::size_t width = static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  for (std::size_t begin = 0; begin < pushes.size(); begin += width) {
+    const std::size_t end = std::min(pushes.size(), begin + width);
+    std::vector<physics::PushResult> results(end - begin);
+    tbb::parallel_for(begin, end, [&](std::size_t k) {
+      physics::PushOptions options = base;
+      options.force_W = pushes[k].force;
+      options.torque_W = pushes[k].torque;
+      results[k - begin] = physics::SimulatePush(m.assembly->geometry(part), X_WP, statics, options);
+    });
+    for (std::size_t k = begin; k < end; ++k) {
+      const physics::PushResult& r = results[k - begin];
+      failure.simulations += 1;
+      failure.numerical_warnings += r.numerical_warnings;
+      if (r.status == physics::PushStatus::kRemoved && !r.path_W.empty()) {
+        Removal removal;
+        removal.feasible = true;
+        removal.method = RemovalMethod::kPhysics;
+        removal.direction_W = pushes[k].force.normalized();
+        removal.path_W = r.path_W;
+        removal.translation_sweeps = failure.translation_sweeps;
+        removal.simulations = failure.simulations;
+        removal.numerical_warnings = failure.numerical_warnings;
+        return removal;
+      }
+      // Every part the failed push came near could have been what stopped it.
+      for (const Eigen::Isometry3d& X : r.path_W) {
+        const Eigen::AlignedBox3d box = TransformedBox(m.parts[part].bounds_P, X);
+        for (std::size_t s : Members(others)) {
+          if (!Separated(box, m.parts[s].bounds_W, m.clearance)) failure.blockers |= Bit(s);
+        }
+      }
+    }
+  }
+  return failure;
+}
+
+}  // namespace assemble::disassembly

@@ -1,0 +1,83 @@
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "assemble/disassembly/part_set.h"
+#include "assemble/geometry/assembly.h"
+
+namespace assemble::disassembly {
+
+/// How a removal was found.
+enum class RemovalMethod { kTranslation, kPhysics };
+const char* ToString(RemovalMethod method);
+
+/// One removal attempt's answer. On success `path_W` holds the moving part's poses X_WP from its
+/// assembled pose to a pose clear of every other present part; on failure `blockers` holds every
+/// part the attempts touched (so the failure holds in every state that still contains them).
+struct Removal {
+  bool feasible = false;
+  RemovalMethod method = RemovalMethod::kTranslation;
+  std::vector<Eigen::Isometry3d> path_W;
+  Eigen::Vector3d direction_W = Eigen::Vector3d::Zero();  ///< the push or sweep direction used
+  PartSet blockers = 0;
+  int translation_sweeps = 0;  ///< work done (for statistics)
+  int simulations = 0;
+  int numerical_warnings = 0;
+};
+
+/// Answers "can `part` leave when exactly the parts in `others` are still present at their
+/// assembled poses?". Implementations must be thread-safe and deterministic.
+class RemovalOracle {
+ public:
+  virtual ~RemovalOracle() = default;
+  virtual Removal TryRemove(std::size_t part, PartSet others) const = 0;
+};
+
+/// Which push directions the physics oracle tries.
+enum class DirectionSet {
+  kInertiaAxes,  ///< the paper's: ± principal inertia axes (plus world axes, contact normals and
+                 ///< diagonals for the translation sweep), forces f = m e_j and screw torques
+  kWorldAxes,    ///< the Assemble-Them-All baseline: ± world axes only, forces and torques
+};
+
+struct RemovalOptions {
+  /// Penetration allowed during a motion, as a fraction of the assembly diagonal. Pairs that
+  /// already overlap at the assembled pose (thread flanks, faceting) get their measured initial
+  /// overlap on top.
+  double penetration_tolerance_relative = 2e-4;
+  /// Removed when the part is at least this far (fraction of the diagonal) from every present
+  /// part and the bounding boxes are apart.
+  double clearance_relative = 0.01;
+  DirectionSet directions = DirectionSet::kInertiaAxes;
+  bool use_physics = true;
+  int samples_per_part = 4096;
+};
+
+/// The paper's removal test: a straight translation sweep along candidate directions first
+/// (most parts leave this way), then a pushed rigid-body simulation against the static parts'
+/// signed distance fields (physics::SimulatePush) with forces along the ± inertia axes and screw
+/// torques. Immutable after construction; safe to call from many threads.
+class PhysicsRemovalOracle : public RemovalOracle {
+ public:
+  PhysicsRemovalOracle(const geometry::Assembly& assembly, const RemovalOptions& options);
+  ~PhysicsRemovalOracle() override;
+  Removal TryRemove(std::size_t part, PartSet others) const override;
+
+  double penetration_tolerance() const;
+  /// The overlap measured at the assembled pose between two parts (0 for most pairs).
+  double initial_overlap(std::size_t a, std::size_t b) const;
+  /// The candidate translation directions tried for a part (world frame, unit, deduplicated).
+  const std::vector<Eigen::Vector3d>& sweep_directions(std::size_t part) const;
+
+  struct Model;
+
+ private:
+  std::unique_ptr<Model> model_;
+};
+
+}  // namespace assemble::disassembly

@@ -1,0 +1,281 @@
+#include "assemble/disassembly/planner.h"
+
+#include <algorithm>
+#include <set>
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include "assemble/geometry/collision.h"
+#include "assemble/geometry/primitives.h"
+#include "assemble/geometry/winding_number.h"
+
+namespace assemble::disassembly {
+namespace {
+
+using geometry::Assembly;
+using geometry::MakeBox;
+using geometry::TriangleMesh;
+
+TriangleMesh Box(const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
+  return MakeBox(max - min).Transformed(Eigen::Isometry3d(Eigen::Translation3d(0.5 * (min + max))));
+}
+
+TriangleMesh Moved(TriangleMesh mesh, const Eigen::Vector3d& offset) {
+  return mesh.Transformed(Eigen::Isometry3d(Eigen::Translation3d(offset)));
+}
+
+// An assembly whose parts are given in world coordinates (identity assembled poses), mm.
+Assembly MakeAssembly(std::vector<std::pair<std::string, TriangleMesh>> meshes) {
+  std::vector<geometry::Part> parts;
+  for (auto& [id, mesh] : meshes) {
+    geometry::Part part;
+    part.id = id;
+    part.mesh = geometry::CleanMesh(mesh, {}, &part.mesh_report);
+    parts.push_back(std::move(part));
+  }
+  return Assembly("test", std::move(parts), geometry::Units::kMillimeter, Eigen::Vector3d::UnitZ());
+}
+
+// A cup: a 40x40 plate with a hole of radius 5 over a floor, the hole's bottom at z = bottom.
+TriangleMesh Cup(double bottom, double top) {
+  TriangleMesh cup = Moved(geometry::MakePlateWithHole({40, 40, top - bottom}, 5.0, 32),
+                           {0, 0, 0.5 * (top + bottom)});
+  cup.Append(Box({-20, -20, bottom - 5}, {20, 20, bottom}));
+  return cup;
+}
+
+TriangleMesh Peg(double bottom, double top) {
+  return Moved(geometry::MakeCylinder(4.8, top - bottom, 32), {0, 0, 0.5 * (top + bottom)});
+}
+
+std::set<std::string> Names(const Assembly& assembly, const std::vector<std::size_t>& parts) {
+  std::set<std::string> names;
+  for (std::size_t p : parts) names.insert(assembly.part(p).id);
+  return names;
+}
+
+const StateInfo& State(const DisassemblyResult& result, const Assembly& assembly,
+                       const std::set<std::string>& parts) {
+  for (const StateInfo& s : result.states) {
+    if (Names(assembly, Members(s.parts)) == parts) return s;
+  }
+  ADD_FAILURE() << "state not reached";
+  static const StateInfo none;
+  return none;
+}
+
+// Deepest penetration between two posed meshes, from FCL and winding numbers only (independent of
+// the planner's signed distance fields): vertices of each inside the other, their distance to the
+// other's surface.
+double IndependentDepth(const geometry::CollisionMesh& a, const Eigen::Isometry3d& X_WA,
+                        const geometry::CollisionMesh& b, const Eigen::Isometry3d& X_WB) {
+  geometry::CollisionRequest request;
+  request.compute_contacts = false;
+  const bool crossing = geometry::Collide(a, X_WA, b, X_WB, request).collides;
+  if (!crossing && !geometry::OneContainsTheOther(a, X_WA, b, X_WB)) return 0;
+  double deepest = 0;
+  auto one_way = [&](const geometry::CollisionMesh& m, const Eigen::Isometry3d& X_WM,
+                     const geometry::CollisionMesh& f, const Eigen::Isometry3d& X_WF) {
+    const Eigen::Isometry3d X_FM = X_WF.inverse() * X_WM;
+    const Eigen::AlignedBox3d box = f.mesh().Bounds();
+    for (const Eigen::Vector3d& v : m.mesh().vertices) {
+      const Eigen::Vector3d p = X_FM * v;
+      if (!box.contains(p) || geometry::WindingNumber(f.mesh(), p) < 0.5) continue;
+      deepest = std::max(deepest, geometry::PointToSurfaceDistance(f, p));
+    }
+  };
+  one_way(a, X_WA, b, X_WB);
+  one_way(b, X_WB, a, X_WA);
+  return deepest;
+}
+
+// Every removal path, interpolated so that no point moves more than `step`, stays within the
+// allowed penetration of every static part (independent check).
+void ExpectPathsCollisionFree(const Assembly& assembly, const PhysicsRemovalOracle& oracle,
+                              const DisassemblyResult& result) {
+  const double step = 0.5 * assembly.Diagonal() * 1e-2;
+  for (std::size_t k = 0; k < result.removals.size(); ++k) {
+    const std::size_t p = result.removal_order[k];
+    const std::vector<Eigen::Isometry3d>& path = result.removals[k].path_W;
+    ASSERT_GE(path.size(), 2u);
+    EXPECT_TRUE(path.front().isApprox(assembly.part(p).X_WP));
+    const double radius = assembly.part(p).mesh.Diagonal();
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      const double travel = (path[i + 1].translation() - path[i].translation()).norm() +
+                            radius * Eigen::AngleAxisd(path[i].linear().transpose() * path[i + 1].linear()).angle();
+      const int substeps = std::max(1, static_cast<int>(std::ceil(travel / step)));
+      const Eigen::Quaterniond q0(path[i].linear()), q1(path[i + 1].linear());
+      for (int j = 0; j <= substeps; ++j) {
+        const double t = static_cast<double>(j) / substeps;
+        Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+        X.linear() = q0.slerp(t, q1).toRotationMatrix();
+        X.translation() = (1 - t) * path[i].translation() + t * path[i + 1].translation();
+        for (std::size_t s : Members(result.removal_statics[k])) {
+          const double depth = IndependentDepth(assembly.geometry(p).collision_mesh(), X,
+                                                assembly.geometry(s).collision_mesh(),
+                                                assembly.part(s).X_WP);
+          const double allowed = 2 * oracle.penetration_tolerance() + oracle.initial_overlap(p, s) +
+                                 assembly.geometry(s).sdf().voxel_size();
+          EXPECT_LE(depth, allowed) << assembly.part(p).id << " vs " << assembly.part(s).id
+                                    << " at path pose " << i << " + " << t;
+        }
+      }
+    }
+  }
+}
+
+struct Planned {
+  DisassemblyResult result;
+  std::unique_ptr<PhysicsRemovalOracle> oracle;
+};
+
+Planned Plan(const Assembly& assembly, bool all, bool physics = false) {
+  RemovalOptions options;
+  options.use_physics = physics;
+  Planned planned;
+  planned.oracle = std::make_unique<PhysicsRemovalOracle>(assembly, options);
+  PlannerOptions planner;
+  planner.enumerate_all = all;
+  planner.time_limit_s = 120;
+  planned.result = PlanDisassembly(assembly, *planned.oracle, AlwaysExecutable(), planner);
+  return planned;
+}
+
+TEST(DisassemblyTest, StackedBlocksComeApartInAnyOrder) {
+  const Assembly assembly = MakeAssembly({{"bottom", Box({0, 0, 0}, {10, 10, 2})},
+                                          {"middle", Box({0, 0, 2}, {10, 10, 4})},
+                                          {"top", Box({0, 0, 4}, {10, 10, 6})}});
+  const Planned planned = Plan(assembly, /*all=*/true);
+  ASSERT_EQ(planned.result.status, PlanStatus::kSolved) << planned.result.message;
+  EXPECT_EQ(planned.result.num_sequences, 6);  // 3! removal orders
+  EXPECT_EQ(Names(assembly, State(planned.result, assembly, {"bottom", "middle", "top"}).feasible_next),
+            (std::set<std::string>{"bottom", "middle", "top"}));
+  ExpectPathsCollisionFree(assembly, *planned.oracle, planned.result);
+}
+
+TEST(DisassemblyTest, PegInBlindHoleLeavesUpwards) {
+  const Assembly assembly = MakeAssembly({{"cup", Cup(-10, 10)}, {"peg", Peg(-10, 10)}});
+  const Planned planned = Plan(assembly, /*all=*/false);
+  ASSERT_EQ(planned.result.status, PlanStatus::kSolved) << planned.result.message;
+  ASSERT_EQ(planned.result.removals.size(), 1u);
+  const Removal& r = planned.result.removals[0];
+  EXPECT_EQ(r.method, RemovalMethod::kTranslation);
+  // Whichever part goes, the relative motion is along the hole's axis.
+  EXPECT_NEAR(std::abs(r.direction_W.z()), 1, 1e-6);
+  ExpectPathsCollisionFree(assembly, *planned.oracle, planned.result);
+}
+
+TEST(DisassemblyTest, StackedPegsInATallHoleLowerPegNeverFirst) {
+  const Assembly assembly = MakeAssembly(
+      {{"cup", Cup(-20, 20)}, {"lower", Peg(-20, 0)}, {"upper", Peg(0, 20)}});
+  const Planned planned = Plan(assembly, /*all=*/true);
+  ASSERT_EQ(planned.result.status, PlanStatus::kSolved) << planned.result.message;
+  // The lower peg is held by the upper one and the floor; the cup can drop away from both pegs
+  // (the hole's walls slide along them), the upper peg can leave upwards.
+  EXPECT_EQ(Names(assembly, State(planned.result, assembly, {"cup", "lower", "upper"}).feasible_next),
+            (std::set<std::string>{"cup", "upper"}));
+  EXPECT_EQ(Names(assembly, State(planned.result, assembly, {"cup", "lower"}).feasible_next),
+            (std::set<std::string>{"cup", "lower"}));
+  EXPECT_EQ(Names(assembly, State(planned.result, assembly, {"lower", "upper"}).feasible_next),
+            (std::set<std::string>{"lower", "upper"}));
+  EXPECT_EQ(planned.result.num_sequences, 4);
+  EXPECT_NE(assembly.part(planned.result.sequence.back()).id, "lower");
+  ExpectPathsCollisionFree(assembly, *planned.oracle, planned.result);
+}
+
+TEST(DisassemblyTest, PinLockedByACap) {
+  const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
+                                          {"pin", Peg(-10, 10)},
+                                          {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
+  const Planned planned = Plan(assembly, /*all=*/true);
+  ASSERT_EQ(planned.result.status, PlanStatus::kSolved) << planned.result.message;
+  // The pin cannot go first: the cap covers it and the hole holds it. The base can leave
+  // downwards (away from both), the cap upwards or sideways.
+  const StateInfo& full = State(planned.result, assembly, {"base", "pin", "cap"});
+  EXPECT_EQ(Names(assembly, full.feasible_next), (std::set<std::string>{"base", "cap"}));
+  EXPECT_EQ(planned.result.num_sequences, 4);
+  ExpectPathsCollisionFree(assembly, *planned.oracle, planned.result);
+  // Caches: every state after the first re-asks questions whose answers are known.
+  EXPECT_GT(planned.result.stats.cache_hits_success + planned.result.stats.cache_hits_failure, 0u);
+  EXPECT_LT(planned.result.stats.oracle_calls, planned.result.stats.removal_queries);
+}
+
+TEST(DisassemblyTest, LinkedRingsHaveNoSequence) {
+  // Two square rings threaded through each other, like chain links.
+  const TriangleMesh ring = geometry::MakeTube(6, 10, 2, 4);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translate(Eigen::Vector3d(8, 0, 0));
+  X.rotate(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()));
+  const Assembly assembly = MakeAssembly({{"a", ring}, {"b", ring.Transformed(X)}});
+  const Planned planned = Plan(assembly, /*all=*/true, /*physics=*/false);
+  EXPECT_EQ(planned.result.status, PlanStatus::kNoSolution);
+  EXPECT_EQ(planned.result.num_sequences, 0);
+  EXPECT_TRUE(planned.result.sequence.empty());
+  EXPECT_TRUE(State(planned.result, assembly, {"a", "b"}).removable.empty());
+}
+
+// A slider under a lip in a channel closed at its far end: it must slide along +x to the end of
+// the lip, then rise along +z. No straight line gets it out; a diagonal push does.
+TEST(DisassemblyTest, LShapedSlotNeedsThePush) {
+  TriangleMesh channel = Box({-7, -7, -7}, {18, 7, -5});     // floor
+  channel.Append(Box({-7, -7, -5}, {-5, 7, 7}));            // back wall
+  channel.Append(Box({16, -7, -5}, {18, 7, 7}));            // end wall
+  channel.Append(Box({-5, -7, -5}, {16, -5.2, 7}));          // side walls
+  channel.Append(Box({-5, 5.2, -5}, {16, 7, 7}));
+  channel.Append(Box({-5, -5.2, 5.2}, {5.5, 5.2, 7}));       // the lip over the slider
+  const Assembly assembly = MakeAssembly({{"channel", channel}, {"slider", Box({-5, -5, -5}, {5, 5, 5})}});
+  const Planned translations_only = Plan(assembly, /*all=*/false, /*physics=*/false);
+  EXPECT_EQ(translations_only.result.status, PlanStatus::kNoSolution);
+  const Planned planned = Plan(assembly, /*all=*/true, /*physics=*/true);
+  ASSERT_EQ(planned.result.status, PlanStatus::kSolved) << planned.result.message;
+  EXPECT_EQ(Names(assembly, State(planned.result, assembly, {"channel", "slider"}).feasible_next),
+            (std::set<std::string>{"channel", "slider"}));
+  ASSERT_EQ(planned.result.removals.size(), 1u);
+  EXPECT_EQ(planned.result.removals[0].method, RemovalMethod::kPhysics);
+  ExpectPathsCollisionFree(assembly, *planned.oracle, planned.result);
+}
+
+TEST(DisassemblyTest, SameAnswerForAnyThreadCountAndRepeatedRuns) {
+  const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
+                                          {"pin", Peg(-10, 10)},
+                                          {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
+  const Planned a = [&] {
+    tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    return Plan(assembly, true);
+  }();
+  const Planned b = Plan(assembly, true);  // all cores
+  EXPECT_EQ(a.result.sequence, b.result.sequence);
+  ASSERT_EQ(a.result.removals.size(), b.result.removals.size());
+  for (std::size_t k = 0; k < a.result.removals.size(); ++k) {
+    EXPECT_TRUE(a.result.removals[k].path_W.back().isApprox(b.result.removals[k].path_W.back()));
+  }
+  EXPECT_EQ(a.result.stats.oracle_calls, b.result.stats.oracle_calls);
+}
+
+TEST(DisassemblyTest, ExecutabilityCheckRejectsRemovals) {
+  // Refuse every removal of the cap: then only the base can go first.
+  class NoCap : public ExecutabilityCheck {
+   public:
+    explicit NoCap(std::size_t cap) : cap_(cap) {}
+    bool IsExecutable(std::size_t part, PartSet, const Removal&) const override { return part != cap_; }
+
+   private:
+    std::size_t cap_;
+  };
+  const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
+                                          {"pin", Peg(-10, 10)},
+                                          {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
+  const PhysicsRemovalOracle oracle(assembly, RemovalOptions{.use_physics = false});
+  PlannerOptions options;
+  options.enumerate_all = true;
+  const DisassemblyResult result =
+      PlanDisassembly(assembly, oracle, NoCap(*assembly.FindPart("cap")), options);
+  ASSERT_EQ(result.status, PlanStatus::kSolved);
+  EXPECT_EQ(Names(assembly, State(result, assembly, {"base", "pin", "cap"}).feasible_next),
+            (std::set<std::string>{"base"}));
+  EXPECT_GT(result.stats.exec_rejections, 0u);
+}
+
+}  // namespace
+}  // namespace assemble::disassembly

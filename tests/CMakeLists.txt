@@ -37,3 +37,5 @@ assemble_add_test(physics_slow_test SOURCES physics/push_simulator_slow_test.cc 
   DEPS assemble::physics assemble::io)
 assemble_add_test(disassembly_test SOURCES disassembly/planner_test.cc LABELS unit
   DEPS assemble::disassembly)
+assemble_add_test(real_disassembly_test SOURCES disassembly/real_assemblies_disassembly_test.cc
+  LABELS slow DEPS assemble::disassembly assemble::io)

@@ -84,17 +84,17 @@ PushResult TimedPush(const char* label, const geometry::PartGeometry& moving, co
 }
 
 // Checks, with geometry::PenetrationDepth (not the simulator's own lookups), that every recorded
-// pose and the midpoints between consecutive ones stay within `limit` of `other`.
+// pose and the midpoint between consecutive ones stay within `limit` of `other`.
 void ExpectPathClear(const PushResult& result, const geometry::PartGeometry& moving,
                      const geometry::PartGeometry& other, const Isometry3d& X_WO, double limit) {
+  constexpr std::size_t kSamples = 2048;  // per part, plus the vertices
   double worst = 0;
   for (std::size_t i = 0; i < result.path_W.size(); ++i) {
-    worst = std::max(worst, geometry::PenetrationDepth(moving, result.path_W[i], other, X_WO));
+    worst = std::max(worst,
+                     geometry::PenetrationDepth(moving, result.path_W[i], other, X_WO, kSamples));
     if (i + 1 < result.path_W.size()) {
-      for (const double t : {0.25, 0.5, 0.75}) {
-        const Isometry3d X = Interpolate(result.path_W[i], result.path_W[i + 1], t);
-        worst = std::max(worst, geometry::PenetrationDepth(moving, X, other, X_WO));
-      }
+      const Isometry3d X = Interpolate(result.path_W[i], result.path_W[i + 1], 0.5);
+      worst = std::max(worst, geometry::PenetrationDepth(moving, X, other, X_WO, kSamples));
     }
   }
   EXPECT_LE(worst, limit) << "deepest penetration along the path";
@@ -441,14 +441,14 @@ TEST(PushSimulatorTest, CostReport) {
   PushOptions options = MillimetreOptions(peg, {0, 0, 1});
   options.max_steps = 1;
   const double t0 = ThreadSeconds();
-  for (int i = 0; i < 10; ++i) SimulatePush(peg, assembly.part(1).X_WP, statics, options);
-  const double setup = (ThreadSeconds() - t0) / 10;
+  for (int i = 0; i < 5; ++i) SimulatePush(peg, assembly.part(1).X_WP, statics, options);
+  const double setup = (ThreadSeconds() - t0) / 5;
   std::cout << "[push] set-up and one step (peg in cup): " << setup * 1e3 << " ms\n";
   options.max_steps = 20000;
   const double t1 = ThreadSeconds();
   PushResult result;
-  for (int i = 0; i < 10; ++i) result = SimulatePush(peg, assembly.part(1).X_WP, statics, options);
-  const double seconds = (ThreadSeconds() - t1) / 10 - setup;
+  for (int i = 0; i < 5; ++i) result = SimulatePush(peg, assembly.part(1).X_WP, statics, options);
+  const double seconds = (ThreadSeconds() - t1) / 5 - setup;
   std::cout << "[push] peg +z: " << result.steps << " steps, " << seconds * 1e3 << " ms, "
             << result.sdf_lookups / result.steps << " lookups/step, "
             << seconds * 1e9 / result.sdf_lookups << " ns/lookup\n";

@@ -191,15 +191,16 @@ std::vector<Vector3d> SharpFeaturePoints(const geometry::TriangleMesh& mesh, dou
   return points;
 }
 
-// Contact samples of one part (its frame): the 1024 even samples, sharp features, then uniform
-// samples up to `target` in all.
+// Contact samples of one part (its frame): the 1024 even samples, then points on sharp features,
+// then uniform samples, up to `target` in all (at least the 1024).
 SampleSet ContactSamples(const geometry::PartGeometry& part, std::size_t target) {
   const geometry::TriangleMesh& mesh = part.part().mesh;
   std::vector<Vector3d> points = part.samples().points;
   const double area = mesh.SurfaceArea();
   const double spacing = std::sqrt(area / static_cast<double>(std::max<std::size_t>(target, 1)));
-  if (spacing > 0) {
-    const std::vector<Vector3d> features = SharpFeaturePoints(mesh, spacing, target);
+  if (spacing > 0 && points.size() < target) {
+    const std::vector<Vector3d> features =
+        SharpFeaturePoints(mesh, spacing, target - points.size());
     points.insert(points.end(), features.begin(), features.end());
   }
   if (points.size() < target) {
@@ -668,10 +669,11 @@ class RemovalTest {
     const double b = 1 / moments_[i] - 1 / moments_[k];
     const double small = 1e-6 / moments_[0];
     if (!(a * b < 0) || std::min(std::abs(a), std::abs(b)) < small) return std::nullopt;
-    const Vector3d e = axes_.col(k).dot(torque_M) >= 0 ? Vector3d(axes_.col(k)) : Vector3d(-axes_.col(k));
+    const Vector3d e =
+        axes_.col(k).dot(torque_M) >= 0 ? Vector3d(axes_.col(k)) : Vector3d(-axes_.col(k));
     const double angle = std::acos(std::clamp(e.dot(torque_M), -1.0, 1.0));
-    const double tilt = angle * std::sqrt(std::max(std::abs(a), std::abs(b)) /
-                                          std::min(std::abs(a), std::abs(b)));
+    const double tilt =
+        angle * std::sqrt(std::max(std::abs(a), std::abs(b)) / std::min(std::abs(a), std::abs(b)));
     if (!(tilt < kMaxTilt)) return std::nullopt;
     return Spin{&CylinderAbout(e), tilt};
   }

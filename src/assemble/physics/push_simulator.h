@@ -63,9 +63,9 @@ struct PushOptions {
   /// found outside; samples that start outside get no allowance. false: initial overlap is
   /// pushed out like any other.
   bool forgive_initial_overlap = true;
-  /// Contact samples on the moving part: its 1024 even samples, points on its sharp edges and
-  /// corners, then area-uniform points up to this total. Static parts are sampled at the same
-  /// density (at least 1024 and at most 16 times this many points each).
+  /// Contact samples on the moving part: its 1024 even samples, then points on its sharp edges
+  /// and corners, then area-uniform points, up to this total (at least the 1024). Static parts
+  /// are sampled at the same density (at least 1024 and at most 16 times this many points each).
   int surface_samples = 2048;
 };
 

@@ -13,6 +13,9 @@
 #   FUZZ_KEEP_GOING=1  keep fuzzing after a finding (libFuzzer -fork=1 -ignore_crashes=1 ...), to
 #                      collect several findings in one run; the exit status still reports them
 #   FUZZ_BUILD_DIR (default build-fuzz), FUZZ_FINDINGS, FUZZ_JOBS (build jobs, default 2)
+#   FUZZ_RUNS=N (and FUZZ_SEED, default 1): a reproducible run of N inputs per fuzzer with a fixed
+#                      seed instead of a timed one (SECONDS still caps it). CI uses this, so that a
+#                      run that passed once passes again on the same code.
 set -euo pipefail
 
 seconds="${1:-30}"
@@ -25,6 +28,8 @@ build="${FUZZ_BUILD_DIR:-${root}/build-fuzz}"
 findings="${FUZZ_FINDINGS:-/tmp/fuzz-findings}"
 jobs="${FUZZ_JOBS:-2}"
 targets=(fuzz_mesh_reader fuzz_manifest)
+repro_flags=()
+if [[ -n "${FUZZ_RUNS:-}" ]]; then repro_flags=(-runs="${FUZZ_RUNS}" -seed="${FUZZ_SEED:-1}"); fi
 
 if [[ -f "${build}/CMakeCache.txt" ]] &&
   ! grep -q '^CMAKE_CXX_COMPILER:.*clang' "${build}/CMakeCache.txt"; then
@@ -58,7 +63,8 @@ for target in "${targets[@]}"; do
     ASAN_OPTIONS="detect_leaks=1:${ASAN_OPTIONS:-}" \
     LSAN_OPTIONS="suppressions=${root}/fuzz/lsan.supp:print_suppressions=0:${LSAN_OPTIONS:-}" \
     UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:${UBSAN_OPTIONS:-}" \
-    "${build}/fuzz/${target}" -max_total_time="${seconds}" -rss_limit_mb=2048 -timeout=10 \
+    "${build}/fuzz/${target}" -max_total_time="${seconds}" "${repro_flags[@]}" \
+    -rss_limit_mb=2048 -timeout=10 \
     -max_len=8192 -dict="${root}/fuzz/dict/${kind}.dict" -print_final_stats=1 \
     -artifact_prefix="${work}/artifacts/${target}-" "${mode_flags[@]}" "${work}/corpus" \
     >"${log}" 2>&1

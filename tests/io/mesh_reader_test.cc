@@ -128,6 +128,22 @@ TEST_F(BadMeshTest, PlyHeaderWithoutEnd) {
               "has 1000 triangles", options);
 }
 
+TEST_F(BadMeshTest, PlyWithShortFaceListDoesNotAbort) {
+  // Found by fuzzing: assimp's Triangulate step asserted (abort) on this truncated face record.
+  const std::string ply =
+      "ply\nformat ascii 1.0\ncomment tetrahedron\nelement vertex 4\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 4\n"
+      "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+      "3 0 2ertex 0 0 1\n   vertex 0 1  ";
+  WriteFile(dir_ / "short.ply", ply);
+  try {
+    const TriangleMesh mesh = ReadMesh(dir_ / "short.ply");
+    for (const Eigen::Vector3i& f : mesh.faces) EXPECT_LT(static_cast<std::size_t>(f.maxCoeff()), mesh.num_vertices());
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("short.ply"), std::string::npos);
+  }
+}
+
 TEST_F(BadMeshTest, TruncatedFiles) {
   TempDir dir;
   const TriangleMesh box = MakeBox({1, 1, 1});

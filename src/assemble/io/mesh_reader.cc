@@ -190,40 +190,55 @@ TriangleMesh ReadObj(const fs::path& path) {
   return mesh;
 }
 
+// Appends the meshes of `node` and its children, mapped by the accumulated node transforms, fan-
+// triangulating polygons and skipping points and lines. Done here rather than with assimp's
+// Triangulate / PreTransformVertices steps: Debian's assimp is built with assertions on, and its
+// Triangulate step aborts the process on some malformed files (found by fuzzing a truncated PLY).
+void AppendNode(const fs::path& path, const aiScene& scene, const aiNode& node,
+                const aiMatrix4x4& parent, int depth, TriangleMesh* mesh) {
+  if (depth > 64) Fail(path, "scene graph nested deeper than 64 levels");
+  const aiMatrix4x4 transform = parent * node.mTransformation;
+  for (unsigned i = 0; i < node.mNumMeshes; ++i) {
+    if (node.mMeshes[i] >= scene.mNumMeshes) Fail(path, "a node references a missing mesh");
+    const aiMesh& part = *scene.mMeshes[node.mMeshes[i]];
+    const int offset = static_cast<int>(mesh->vertices.size());
+    for (unsigned v = 0; v < part.mNumVertices; ++v) {
+      const aiVector3D p = transform * part.mVertices[v];
+      mesh->vertices.emplace_back(p.x, p.y, p.z);
+    }
+    for (unsigned f = 0; f < part.mNumFaces; ++f) {
+      const aiFace& face = part.mFaces[f];
+      if (face.mNumIndices < 3 || face.mIndices == nullptr) continue;
+      for (unsigned k = 0; k < face.mNumIndices; ++k) {
+        if (face.mIndices[k] >= part.mNumVertices) {
+          Fail(path, fmt::format("face {} references vertex {} but the mesh has {} vertices",
+                                 f + 1, face.mIndices[k] + 1, part.mNumVertices));
+        }
+      }
+      for (unsigned k = 1; k + 1 < face.mNumIndices; ++k) {
+        mesh->faces.emplace_back(offset + static_cast<int>(face.mIndices[0]),
+                                 offset + static_cast<int>(face.mIndices[k]),
+                                 offset + static_cast<int>(face.mIndices[k + 1]));
+      }
+    }
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c) {
+    if (node.mChildren[c] != nullptr) {
+      AppendNode(path, scene, *node.mChildren[c], transform, depth + 1, mesh);
+    }
+  }
+}
+
 TriangleMesh ReadWithAssimp(const fs::path& path) {
   Assimp::Importer importer;
-  // Points and lines are not solids; drop them instead of failing on a mixed file.
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const aiScene* scene = importer.ReadFile(
-      path.string(), aiProcess_Triangulate | aiProcess_PreTransformVertices |
-                         aiProcess_SortByPType | aiProcess_ValidateDataStructure);
-  if (scene == nullptr || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0) {
+  const aiScene* scene = importer.ReadFile(path.string(), aiProcess_ValidateDataStructure);
+  if (scene == nullptr || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 ||
+      scene->mRootNode == nullptr) {
     std::string error = importer.GetErrorString();
     Fail(path, error.empty() ? "cannot parse as a mesh" : "cannot parse as a mesh: " + error);
   }
   TriangleMesh mesh;
-  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-    const aiMesh* part = scene->mMeshes[m];
-    const int offset = static_cast<int>(mesh.vertices.size());
-    for (unsigned v = 0; v < part->mNumVertices; ++v) {
-      const aiVector3D& p = part->mVertices[v];
-      mesh.vertices.emplace_back(p.x, p.y, p.z);
-    }
-    for (unsigned f = 0; f < part->mNumFaces; ++f) {
-      const aiFace& face = part->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      Eigen::Vector3i triangle;
-      for (int k = 0; k < 3; ++k) {
-        const unsigned index = face.mIndices[k];
-        if (index >= part->mNumVertices) {
-          Fail(path, fmt::format("face {} references vertex {} but the mesh has {} vertices",
-                                 f + 1, index + 1, part->mNumVertices));
-        }
-        triangle[k] = offset + static_cast<int>(index);
-      }
-      mesh.faces.push_back(triangle);
-    }
-  }
+  AppendNode(path, *scene, *scene->mRootNode, aiMatrix4x4(), 0, &mesh);
   return mesh;
 }
 

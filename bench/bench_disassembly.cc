@@ -62,20 +62,6 @@ int MeasureRow(const fs::path& folder, const std::string& directions, double tim
   }
 }
 
-std::vector<fs::path> AllAssemblies() {
-  std::vector<fs::path> folders;
-  std::error_code ec;
-  const fs::path root = ASSEMBLE_ASSEMBLIES_DIR;
-  if (!fs::is_directory(root, ec)) return folders;
-  for (const auto& source : fs::directory_iterator(root)) {
-    if (!source.is_directory()) continue;
-    for (const auto& assembly : fs::directory_iterator(source.path())) {
-      if (assembly.is_directory()) folders.push_back(assembly.path());
-    }
-  }
-  std::sort(folders.begin(), folders.end());
-  return folders;
-}
 
 int Main(int argc, char** argv) {
   double time_limit = 120;
@@ -93,7 +79,7 @@ int Main(int argc, char** argv) {
       folders.emplace_back(arg);
     }
   }
-  if (folders.empty()) folders = AllAssemblies();
+  if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   std::printf("## bench_disassembly\n\n");
   std::printf("machine: %s, %d usable CPUs (TBB concurrency %d)\n\n", CpuModel().c_str(),
               UsableCpus(), tbb::this_task_arena::max_concurrency());

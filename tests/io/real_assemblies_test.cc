@@ -12,23 +12,9 @@ namespace assemble::io {
 namespace {
 namespace fs = std::filesystem;
 
-std::vector<fs::path> RealAssemblies() {
-  std::vector<fs::path> folders;
-  std::error_code ec;
-  const fs::path root = testing::AssembliesDir();
-  if (!fs::is_directory(root, ec)) return folders;
-  for (const auto& source : fs::directory_iterator(root)) {
-    if (!source.is_directory()) continue;
-    for (const auto& assembly : fs::directory_iterator(source.path())) {
-      if (assembly.is_directory()) folders.push_back(assembly.path());
-    }
-  }
-  std::sort(folders.begin(), folders.end());
-  return folders;
-}
 
 TEST(RealAssembliesTest, EveryAssemblyLoadsAndIsUsable) {
-  const std::vector<fs::path> folders = RealAssemblies();
+  const std::vector<fs::path> folders = FindAssemblyFolders(testing::AssembliesDir());
   if (folders.empty()) {
     GTEST_SKIP() << "no real assemblies at " << testing::AssembliesDir()
                  << " (set -DASSEMBLE_ASSEMBLIES_DIR=... to run this test)";

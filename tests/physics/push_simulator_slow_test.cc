@@ -10,6 +10,7 @@
 #include "assemble/geometry/penetration.h"
 #include "assemble/io/assembly_loader.h"
 #include "assemble/physics/push_simulator.h"
+#include "tests/physics/push_test_util.h"
 #include "tests/test_util.h"
 
 namespace assemble::physics {
@@ -23,11 +24,6 @@ constexpr double kTolerance = 5e-5;   // 0.05 mm
 constexpr double kNutBottom = 0.016;  // m, at the assembled pose
 constexpr double kBoltTop = 0.041;    // m
 
-double ThreadSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 class NutOnBoltTest : public ::testing::Test {
  protected:
@@ -67,16 +63,7 @@ class NutOnBoltTest : public ::testing::Test {
   }
 
   PushResult Push(const char* label, const PushOptions& options) const {
-    const double start = ThreadSeconds();
-    PushResult result = SimulatePush(nut(), nut_start(), statics_, options);
-    const double seconds = ThreadSeconds() - start;
-    std::cout << "[push] " << label << ": " << ToString(result.status) << ", " << result.steps
-              << " steps (" << result.rejected_steps << " halved), " << result.path_W.size()
-              << " poses, " << result.sdf_lookups << " lookups, " << seconds * 1e3 << " ms, "
-              << (result.steps > 0 ? seconds * 1e6 / result.steps : 0.0) << " us/step, max pen "
-              << result.max_penetration << ", initial " << result.initial_penetration << " ("
-              << result.message << ")\n";
-    return result;
+    return testing::TimedPush(label, nut(), nut_start(), statics_, options);
   }
 
   // Rise of the centre of mass and unwrapped turn about z along the path, per pose.

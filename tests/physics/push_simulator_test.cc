@@ -12,9 +12,13 @@
 #include "assemble/common/error.h"
 #include "assemble/geometry/penetration.h"
 #include "assemble/geometry/primitives.h"
+#include "tests/physics/push_test_util.h"
 
 namespace assemble::physics {
 namespace {
+
+using assemble::testing::ThreadSeconds;
+using assemble::testing::TimedPush;
 
 using Eigen::Isometry3d;
 using Eigen::Vector3d;
@@ -52,12 +56,6 @@ Isometry3d Interpolate(const Isometry3d& a, const Isometry3d& b, double t) {
   return X;
 }
 
-// CPU time of this thread (the machines these run on are shared, so wall time is noisy).
-double ThreadSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 // Builds every cached field and sample set, so that timings measure the simulation only.
 void WarmUp(const Assembly& assembly) {
@@ -68,20 +66,6 @@ void WarmUp(const Assembly& assembly) {
   }
 }
 
-// Runs a push, times it and prints the cost (the numbers in the physics report come from here).
-PushResult TimedPush(const char* label, const geometry::PartGeometry& moving, const Isometry3d& X,
-                     const std::vector<StaticBody>& statics, const PushOptions& options) {
-  const double start = ThreadSeconds();
-  PushResult result = SimulatePush(moving, X, statics, options);
-  const double seconds = ThreadSeconds() - start;
-  std::cout << "[push] " << label << ": " << ToString(result.status) << ", " << result.steps
-            << " steps (" << result.rejected_steps << " halved), " << result.path_W.size()
-            << " poses, " << result.sdf_lookups << " lookups, " << seconds * 1e3 << " ms, "
-            << (result.steps > 0 ? seconds * 1e6 / result.steps : 0.0) << " us/step, max pen "
-            << result.max_penetration << ", initial " << result.initial_penetration << " ("
-            << result.message << ")\n";
-  return result;
-}
 
 // Checks, with geometry::PenetrationDepth (not the simulator's own lookups), that every recorded
 // pose and the midpoint between consecutive ones stay within `limit` of `other`.

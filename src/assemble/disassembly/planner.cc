@@ -182,11 +182,14 @@ class Search {
   void Enumerate(PartSet full) {
     std::unordered_map<PartSet, std::size_t> index;  // state -> position in result_->states
     std::vector<PartSet> level = {full};
-    ProgressBar progress("enumerating", n_);
+    std::optional<ProgressBar> progress;
+    if (options_.show_progress) progress.emplace("enumerating", n_);
     std::vector<std::vector<PartSet>> levels;
     while (!level.empty() && Count(level.front()) > 1) {
-      progress.Update(n_ - static_cast<std::size_t>(Count(level.front())),
-                      fmt::format("{} states", result_->stats.states));
+      if (progress) {
+        progress->Update(n_ - static_cast<std::size_t>(Count(level.front())),
+                         fmt::format("{} states", result_->stats.states));
+      }
       for (PartSet s : level) {
         index[s] = result_->states.size();
         result_->states.push_back({s, {}, {}, 0});
@@ -209,7 +212,7 @@ class Search {
       // Deterministic order: descending by set value.
       level.assign(next.rbegin(), next.rend());
     }
-    progress.Finish();
+    if (progress) progress->Finish();
     for (PartSet s : level) {  // single-part states: complete
       if (Count(s) == 1 && !index.count(s)) {
         index[s] = result_->states.size();

@@ -29,6 +29,20 @@ const char* ToString(AssemblyFormat format) {
   return "unknown";
 }
 
+std::vector<fs::path> FindAssemblyFolders(const fs::path& root) {
+  std::vector<fs::path> folders;
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) return folders;
+  for (const auto& source : fs::directory_iterator(root, ec)) {
+    if (!source.is_directory(ec)) continue;
+    for (const auto& assembly : fs::directory_iterator(source.path(), ec)) {
+      if (assembly.is_directory(ec)) folders.push_back(assembly.path());
+    }
+  }
+  std::sort(folders.begin(), folders.end());
+  return folders;
+}
+
 std::optional<Eigen::Vector3d> ParseUpAxis(const std::string& text) {
   std::string t;
   for (char c : text) {

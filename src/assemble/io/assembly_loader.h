@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -38,6 +39,10 @@ struct LoadedAssembly {
 /// makes the assembly unusable: missing or empty folder, fewer than two parts, duplicate ids,
 /// unreadable or malformed meshes and JSON, non-finite or non-rigid poses, empty parts.
 LoadedAssembly LoadAssembly(const std::filesystem::path& path, const LoadOptions& options = {});
+
+/// The assembly folders of a benchmark tree laid out as `root/<source>/<assembly>/` (like
+/// ../shared/assemblies), sorted. Empty when `root` is not a folder.
+std::vector<std::filesystem::path> FindAssemblyFolders(const std::filesystem::path& root);
 
 /// Parses an up axis: "+z", "-y", "x" or "0,0,1" (normalised). nullopt when malformed.
 std::optional<Eigen::Vector3d> ParseUpAxis(const std::string& text);

@@ -1,7 +1,11 @@
 #include "assemble/disassembly/planner.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <mutex>
 #include <set>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
@@ -140,6 +144,104 @@ Planned Plan(const Assembly& assembly, bool all, bool physics = false) {
   planner.time_limit_s = 120;
   planned.result = PlanDisassembly(assembly, *planned.oracle, AlwaysExecutable(), planner);
   return planned;
+}
+
+// An oracle with scripted answers: `sweepable` parts leave by a sweep, `pushable` ones only by a
+// push (a push that can be made to wait for cancellation), the rest never. Records what it was
+// asked.
+class ScriptedOracle : public RemovalOracle {
+ public:
+  ScriptedOracle(PartSet sweepable, PartSet pushable, bool pushes_hang = false)
+      : sweepable_(sweepable), pushable_(pushable), pushes_hang_(pushes_hang) {}
+
+  Removal TryRemove(const RemovalRequest& request) const override {
+    Removal r;
+    r.path_W = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};
+    if (request.effort != RemovalEffort::kPhysics) {
+      sweeps_.fetch_add(1);
+      r.translation_sweeps = 1;
+      if (sweepable_ & Bit(request.part)) {
+        r.feasible = true;
+        return r;
+      }
+    }
+    if (request.effort == RemovalEffort::kTranslation) {
+      r.blockers = request.others;
+      return r;
+    }
+    pushes_.fetch_add(1);
+    r.simulations = 1;
+    if (pushes_hang_) {
+      // Waits (at most 30 s) for the planner to cancel it.
+      for (int i = 0; i < 30000 && !(request.cancelled && request.cancelled()); ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+      r.cancelled = request.cancelled && request.cancelled();
+      saw_cancel_.store(r.cancelled);
+      return r;
+    }
+    r.feasible = (pushable_ & Bit(request.part)) != 0;
+    r.method = RemovalMethod::kPhysics;
+    r.blockers = request.others;
+    return r;
+  }
+
+  int sweeps() const { return sweeps_.load(); }
+  int pushes() const { return pushes_.load(); }
+  bool saw_cancel() const { return saw_cancel_.load(); }
+
+ private:
+  PartSet sweepable_, pushable_;
+  bool pushes_hang_;
+  mutable std::atomic<int> sweeps_{0}, pushes_{0};
+  mutable std::atomic<bool> saw_cancel_{false};
+};
+
+Assembly ThreeBlocks() {
+  return MakeAssembly({{"a", Box({0, 0, 0}, {10, 10, 2})},
+                       {"b", Box({0, 0, 2}, {10, 10, 4})},
+                       {"c", Box({0, 0, 4}, {10, 10, 6})}});
+}
+
+TEST(DisassemblyTest, FirstSequencePushesOnlyWhenNoSweepLeadsToASolution) {
+  const Assembly assembly = ThreeBlocks();
+  PlannerOptions options;
+  // a and b leave by sweeps: a sequence exists without a single push.
+  {
+    const ScriptedOracle oracle(Bit(0) | Bit(1), Bit(2));
+    const DisassemblyResult result = PlanDisassembly(assembly, oracle, AlwaysExecutable(), options);
+    ASSERT_EQ(result.status, PlanStatus::kSolved);
+    EXPECT_EQ(oracle.pushes(), 0);
+    EXPECT_EQ(result.stats.simulations, 0u);
+  }
+  // Only c sweeps: the first state needs pushes (for a, b), and then finds them.
+  {
+    const ScriptedOracle oracle(Bit(2), Bit(0) | Bit(1));
+    const DisassemblyResult result = PlanDisassembly(assembly, oracle, AlwaysExecutable(), options);
+    ASSERT_EQ(result.status, PlanStatus::kSolved);
+    EXPECT_EQ(result.removal_order.front(), 2u);  // the sweep is tried first
+    EXPECT_GT(oracle.pushes(), 0);
+  }
+  // Enumeration needs every answer, so the pushes run.
+  {
+    const ScriptedOracle oracle(Bit(0) | Bit(1), Bit(2));
+    options.enumerate_all = true;
+    const DisassemblyResult result = PlanDisassembly(assembly, oracle, AlwaysExecutable(), options);
+    ASSERT_EQ(result.status, PlanStatus::kSolved);
+    EXPECT_GT(oracle.pushes(), 0);
+    EXPECT_EQ(result.num_sequences, 6);
+  }
+}
+
+TEST(DisassemblyTest, ATimeLimitCancelsARunningPush) {
+  const Assembly assembly = ThreeBlocks();
+  const ScriptedOracle oracle(0, 0, /*pushes_hang=*/true);
+  PlannerOptions options;
+  options.time_limit_s = 0.2;
+  const DisassemblyResult result = PlanDisassembly(assembly, oracle, AlwaysExecutable(), options);
+  EXPECT_EQ(result.status, PlanStatus::kTimeLimit) << result.message;
+  EXPECT_TRUE(oracle.saw_cancel());
+  EXPECT_TRUE(result.sequence.empty());
 }
 
 TEST(DisassemblyTest, StackedBlocksComeApartInAnyOrder) {

@@ -313,6 +313,67 @@ TEST(PushSimulatorTest, StepAndTravelLimits) {
   EXPECT_GT(derived.path_W.back().translation().x(), 35.0);
 }
 
+// A wheel on an axle between two collars: a screw torque spins it, and it cannot advance.
+Assembly WheelOnAxle() {
+  TriangleMesh axle = geometry::MakeCylinder(5.0, 40.0, 48);
+  for (double z : {-11.25, 11.25}) {
+    axle.Append(geometry::MakeBox({30, 30, 2}).Transformed(Translation(0, 0, z)));
+  }
+  std::vector<Part> parts;
+  parts.push_back(MakePart("axle", std::move(axle), Isometry3d::Identity()));
+  parts.push_back(MakePart("wheel", geometry::MakeTube(5.3, 12.0, 20.0, 48), Isometry3d::Identity()));
+  return Assembly("wheel_on_axle", std::move(parts), geometry::Units::kMillimeter, {0, 0, 1});
+}
+
+TEST(PushSimulatorTest, AScrewPushThatOnlySpinsThePartEndsStuckSoon) {
+  const Assembly assembly = WheelOnAxle();
+  const geometry::PartGeometry& wheel = assembly.geometry(1);
+  WarmUp(assembly);
+  const std::vector<StaticBody> statics = StaticsExcept(assembly, 1);
+  PushOptions options = MillimetreOptions(wheel, {0, 0, 1});
+  const double moment = wheel.mass_properties().inertia(2, 2);
+  options.torque_W = Vector3d(0, 0, moment * 2 * M_PI / 2.0);  // one turn per 2 mm, free
+  options.min_advance_per_turn = 0.4;
+  options.max_steps = 40000;
+  const PushResult spin = TimedPush("wheel screw", wheel, Isometry3d::Identity(), statics, options);
+  EXPECT_EQ(spin.status, PushStatus::kStuck) << spin.message;
+  EXPECT_LT(spin.steps, 5000) << spin.message;  // a few turns, not the step limit
+  ExpectFinitePath(spin);
+  ExpectPathClear(spin, wheel, assembly.geometry(0), Isometry3d::Identity(), 0.1);
+  // Without the screw torque it is stopped by the collar as well.
+  options.torque_W.setZero();
+  const PushResult push = TimedPush("wheel +z", wheel, Isometry3d::Identity(), statics, options);
+  EXPECT_EQ(push.status, PushStatus::kStuck) << push.message;
+}
+
+TEST(PushSimulatorTest, ACancelledPushStopsWithAFinitePath) {
+  const Assembly assembly = BlockOnFloor();
+  const geometry::PartGeometry& block = assembly.geometry(1);
+  const std::vector<StaticBody> statics = StaticsExcept(assembly, 1);
+  PushOptions options = MillimetreOptions(block, {1, 0, 0});
+  int polls = 0;
+  options.cancelled = [&polls] { return ++polls > 3; };
+  const PushResult result = SimulatePush(block, assembly.part(1).X_WP, statics, options);
+  EXPECT_EQ(result.status, PushStatus::kCancelled) << result.message;
+  EXPECT_GT(result.steps, 0);
+  EXPECT_LT(result.steps, 100);
+  ASSERT_FALSE(result.path_W.empty());
+  ExpectFinitePath(result);
+  // The same push with a sample cache gives the same path as without one.
+  ContactSampleCache cache;
+  options.cancelled = nullptr;
+  const PushResult plain = SimulatePush(block, assembly.part(1).X_WP, statics, options);
+  options.sample_cache = &cache;
+  const PushResult cached = SimulatePush(block, assembly.part(1).X_WP, statics, options);
+  const PushResult again = SimulatePush(block, assembly.part(1).X_WP, statics, options);
+  ASSERT_EQ(plain.path_W.size(), cached.path_W.size());
+  ASSERT_EQ(plain.path_W.size(), again.path_W.size());
+  for (std::size_t i = 0; i < plain.path_W.size(); ++i) {
+    EXPECT_TRUE(plain.path_W[i].isApprox(cached.path_W[i], 0));
+    EXPECT_TRUE(plain.path_W[i].isApprox(again.path_W[i], 0));
+  }
+}
+
 TEST(PushSimulatorTest, FrictionHoldsOnlyWhenTheCoefficientIsLargeEnough) {
   const Assembly assembly = BlockOnFloor();
   WarmUp(assembly);

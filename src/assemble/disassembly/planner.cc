@@ -31,46 +31,61 @@ const char* ToString(PlanStatus status) {
 
 namespace {
 
-// The two caches of the search, per part.
+// The caches of the search, per part: successes (valid for every subset of their obstacles),
+// failures of the straight sweeps alone, and failures of every method (both valid in every state
+// that still holds their blockers).
 class RemovalCache {
  public:
-  explicit RemovalCache(std::size_t num_parts) : successes_(num_parts), failures_(num_parts) {}
+  explicit RemovalCache(std::size_t num_parts)
+      : successes_(num_parts), sweep_failures_(num_parts), failures_(num_parts) {}
 
-  // A stored success whose obstacles include all of `others`, or a failure whose blockers are
-  // all in `others`.
-  std::optional<Removal> Lookup(std::size_t part, PartSet others, bool* from_failure) const {
+  enum class Hit { kNone, kSuccess, kSweepFailure, kFailure };
+
+  // What the cache knows about removing `part` with `others` present. On kSuccess `*removal` is
+  // the stored motion; on kSweepFailure `*blockers` are the parts that blocked the sweeps.
+  Hit Lookup(std::size_t part, PartSet others, Removal* removal, PartSet* blockers) const {
     for (const auto& [obstacles, index] : successes_[part]) {
       if (IsSubset(others, obstacles)) {
-        *from_failure = false;
-        return removals_[index];
+        *removal = removals_[index];
+        return Hit::kSuccess;
       }
     }
-    for (const PartSet blockers : failures_[part]) {
-      if (IsSubset(blockers, others)) {
-        *from_failure = true;
-        return Removal{};
+    for (const PartSet b : failures_[part]) {
+      if (IsSubset(b, others)) return Hit::kFailure;
+    }
+    for (const PartSet b : sweep_failures_[part]) {
+      if (IsSubset(b, others)) {
+        *blockers = b;
+        return Hit::kSweepFailure;
       }
     }
-    return std::nullopt;
+    return Hit::kNone;
   }
 
-  void Store(std::size_t part, PartSet others, const Removal& removal) {
+  // `sweep_blockers`: for a physics-only attempt, the blockers of the sweeps tried before it.
+  void Store(std::size_t part, PartSet others, RemovalEffort effort, const Removal& removal,
+             PartSet sweep_blockers) {
     if (removal.feasible) {
       removals_.push_back(removal);
       successes_[part].emplace_back(others, removals_.size() - 1);
+    } else if (effort == RemovalEffort::kTranslation) {
+      sweep_failures_[part].push_back(removal.blockers & others);
     } else {
-      failures_[part].push_back(removal.blockers & others);
+      failures_[part].push_back((removal.blockers | sweep_blockers) & others);
     }
   }
 
  private:
   std::vector<std::vector<std::pair<PartSet, std::size_t>>> successes_;
+  std::vector<std::vector<PartSet>> sweep_failures_;
   std::vector<std::vector<PartSet>> failures_;
   std::vector<Removal> removals_;
 };
 
 struct Answer {
-  bool removable = false;  // feasible and executable
+  bool removable = false;     // feasible and executable
+  bool sweeps_only = false;   // a failure of the sweeps alone: pushes not tried yet
+  PartSet sweep_blockers = 0;  // with sweeps_only
   Removal removal;
 };
 
@@ -81,45 +96,104 @@ class Search {
       : n_(assembly.num_parts()), oracle_(oracle), exec_(exec), options_(options),
         result_(result), cache_(n_) {}
 
-  // Answers "which parts of `state` can go" for a batch of states: cache lookups first, then the
-  // misses in parallel, then the new answers stored in a fixed order.
-  std::vector<std::vector<Answer>> Evaluate(const std::vector<PartSet>& states) {
+  // Answers "which parts of `states[s]` can go" for the parts `asked[s]` of each state, trying
+  // no more than `effort` (kTranslation: sweeps only; kPhysics: pushes for parts whose sweeps
+  // failed). The cache answers first; the misses go to the oracle in rounds of at most one
+  // question per part, in parallel, and after each round the answers are stored in a fixed order
+  // and the remaining misses looked up again, so a failure found in one state settles that part
+  // in every other state of the batch that still holds its blockers. The rounds do not depend on
+  // the number of threads, so neither does the result.
+  void Evaluate(const std::vector<PartSet>& states, const std::vector<PartSet>& asked,
+                RemovalEffort effort, std::vector<std::vector<Answer>>* answers) {
     struct Job {
       std::size_t state, part;
       PartSet others;
+      PartSet sweep_blockers;
     };
-    std::vector<std::vector<Answer>> answers(states.size(), std::vector<Answer>(n_));
-    std::vector<Job> misses;
+    answers->resize(states.size(), std::vector<Answer>(n_));
+    // Looks a job up; true when the cache settled it.
+    auto settle = [&](Job& job) {
+      Answer& a = (*answers)[job.state][job.part];
+      Removal cached;
+      PartSet blockers = 0;
+      switch (cache_.Lookup(job.part, job.others, &cached, &blockers)) {
+        case RemovalCache::Hit::kSuccess:
+          ++result_->stats.cache_hits_success;
+          a = Answer{};
+          a.removal = std::move(cached);
+          return true;
+        case RemovalCache::Hit::kFailure:
+          ++result_->stats.cache_hits_failure;
+          a = Answer{};
+          return true;
+        case RemovalCache::Hit::kSweepFailure:
+          if (effort == RemovalEffort::kTranslation) {
+            ++result_->stats.cache_hits_failure;
+            a = Answer{};
+            a.sweeps_only = true;
+            a.sweep_blockers = blockers;
+            return true;
+          }
+          job.sweep_blockers |= blockers;
+          return false;
+        case RemovalCache::Hit::kNone: return false;
+      }
+      return false;
+    };
+    std::vector<Job> pending;
     for (std::size_t s = 0; s < states.size(); ++s) {
-      for (std::size_t p : Members(states[s])) {
-        const PartSet others = states[s] & ~Bit(p);
+      for (std::size_t p : Members(states[s] & asked[s])) {
         ++result_->stats.removal_queries;
-        bool from_failure = false;
-        if (std::optional<Removal> cached = cache_.Lookup(p, others, &from_failure)) {
-          ++(from_failure ? result_->stats.cache_hits_failure : result_->stats.cache_hits_success);
-          answers[s][p].removal = std::move(*cached);
-        } else {
-          misses.push_back({s, p, others});
-        }
+        Job job{s, p, states[s] & ~Bit(p), (*answers)[s][p].sweep_blockers};
+        if (!settle(job)) pending.push_back(job);
       }
     }
-    std::vector<Removal> computed(misses.size());
-    tbb::parallel_for(std::size_t{0}, misses.size(), [&](std::size_t k) {
-      if (InterruptRequested() || OutOfTime()) return;
-      computed[k] = oracle_.TryRemove(misses[k].part, misses[k].others);
-    });
-    for (std::size_t k = 0; k < misses.size(); ++k) {
-      const Job& job = misses[k];
-      ++result_->stats.oracle_calls;
-      result_->stats.translation_sweeps += static_cast<std::size_t>(computed[k].translation_sweeps);
-      result_->stats.simulations += static_cast<std::size_t>(computed[k].simulations);
-      result_->stats.numerical_warnings += static_cast<std::size_t>(computed[k].numerical_warnings);
-      if (!aborted() && !InterruptRequested() && !OutOfTime()) cache_.Store(job.part, job.others, computed[k]);
-      answers[job.state][job.part].removal = std::move(computed[k]);
+    const auto cancelled = [this] { return InterruptRequested() || OutOfTime(); };
+    while (!pending.empty() && !CheckLimits()) {
+      std::vector<Job> round, rest;
+      PartSet taken = 0;
+      for (const Job& job : pending) {
+        if (taken & Bit(job.part)) {
+          rest.push_back(job);
+        } else {
+          taken |= Bit(job.part);
+          round.push_back(job);
+        }
+      }
+      std::vector<Removal> computed(round.size());
+      tbb::parallel_for(std::size_t{0}, round.size(), [&](std::size_t k) {
+        if (cancelled()) {
+          computed[k].cancelled = true;
+          return;
+        }
+        computed[k] = oracle_.TryRemove(
+            RemovalRequest{round[k].part, round[k].others, effort, cancelled});
+      });
+      for (std::size_t k = 0; k < round.size(); ++k) {
+        const Job& job = round[k];
+        Removal& r = computed[k];
+        ++result_->stats.oracle_calls;
+        result_->stats.translation_sweeps += static_cast<std::size_t>(r.translation_sweeps);
+        result_->stats.simulations += static_cast<std::size_t>(r.simulations);
+        result_->stats.numerical_warnings += static_cast<std::size_t>(r.numerical_warnings);
+        if (r.cancelled) continue;  // the limits stop the search below
+        cache_.Store(job.part, job.others, effort, r, job.sweep_blockers);
+        Answer& a = (*answers)[job.state][job.part];
+        a = Answer{};
+        if (!r.feasible && effort == RemovalEffort::kTranslation) {
+          a.sweeps_only = true;
+          a.sweep_blockers = r.blockers & job.others;
+        }
+        a.removal = std::move(r);
+      }
+      pending.clear();
+      for (Job& job : rest) {
+        if (!settle(job)) pending.push_back(job);
+      }
     }
     for (std::size_t s = 0; s < states.size(); ++s) {
-      for (std::size_t p : Members(states[s])) {
-        Answer& a = answers[s][p];
+      for (std::size_t p : Members(states[s] & asked[s])) {
+        Answer& a = (*answers)[s][p];
         if (!a.removal.feasible) continue;
         if (exec_.IsExecutable(p, states[s] & ~Bit(p), a.removal)) {
           a.removable = true;
@@ -128,7 +202,28 @@ class Search {
         }
       }
     }
+  }
+
+  // Both stages for a batch of states: sweeps for every part, then pushes for the parts whose
+  // sweeps failed.
+  std::vector<std::vector<Answer>> EvaluateAll(const std::vector<PartSet>& states) {
+    std::vector<std::vector<Answer>> answers;
+    Evaluate(states, states, RemovalEffort::kTranslation, &answers);
+    if (aborted()) return answers;
+    Evaluate(states, SweepFailures(states, answers), RemovalEffort::kPhysics, &answers);
     return answers;
+  }
+
+  // Per state, the parts whose sweeps failed and whose pushes are still to try.
+  std::vector<PartSet> SweepFailures(const std::vector<PartSet>& states,
+                                     const std::vector<std::vector<Answer>>& answers) const {
+    std::vector<PartSet> asked(states.size(), 0);
+    for (std::size_t s = 0; s < states.size(); ++s) {
+      for (std::size_t p : Members(states[s])) {
+        if (answers[s][p].sweeps_only) asked[s] |= Bit(p);
+      }
+    }
+    return asked;
   }
 
   bool OutOfTime() const { return clock_.ElapsedSeconds() > options_.time_limit_s; }
@@ -150,8 +245,10 @@ class Search {
     return abort_status_.has_value();
   }
 
-  // First feasible sequence: depth first, trying a state's parts in index order, remembering
-  // dead states (the paper's isNovel).
+  // First feasible sequence: depth first, remembering dead states (the paper's isNovel). The
+  // parts of a state that leave by a straight sweep are tried first, in index order; then, one
+  // part at a time in index order, the pushes of the others, each explored as soon as it is
+  // found (a push costs up to seconds, so none is simulated that the search does not need).
   bool FirstSequence(PartSet state, std::vector<std::size_t>* order, std::vector<Removal>* removals,
                      std::vector<PartSet>* statics) {
     if (Count(state) <= 1) {
@@ -160,17 +257,29 @@ class Search {
     }
     if (dead_.count(state) || CheckLimits()) return false;
     ++result_->stats.states;
-    std::vector<Answer> answers = std::move(Evaluate({state})[0]);
-    if (CheckLimits()) return false;
-    for (std::size_t p : Members(state)) {
-      if (!answers[p].removable) continue;
+    std::vector<std::vector<Answer>> answers;
+    Evaluate({state}, {state}, RemovalEffort::kTranslation, &answers);
+    // Explores the removal of p if it is possible; true when that completes a sequence.
+    auto explore = [&](std::size_t p) {
+      if (!answers[0][p].removable) return false;
       order->push_back(p);
-      removals->push_back(answers[p].removal);
+      removals->push_back(answers[0][p].removal);
       statics->push_back(state & ~Bit(p));
       if (FirstSequence(state & ~Bit(p), order, removals, statics)) return true;
       order->pop_back();
       removals->pop_back();
       statics->pop_back();
+      return false;
+    };
+    if (CheckLimits()) return false;
+    for (std::size_t p : Members(state)) {
+      if (explore(p)) return true;
+      if (abort_status_) return false;
+    }
+    for (std::size_t p : Members(SweepFailures({state}, answers)[0])) {
+      Evaluate({state}, {Bit(p)}, RemovalEffort::kPhysics, &answers);
+      if (CheckLimits()) return false;
+      if (explore(p)) return true;
       if (abort_status_) return false;
     }
     dead_.insert(state);
@@ -197,7 +306,7 @@ class Search {
       result_->stats.states += level.size();
       levels.push_back(level);
       if (CheckLimits()) break;
-      const std::vector<std::vector<Answer>> answers = Evaluate(level);
+      const std::vector<std::vector<Answer>> answers = EvaluateAll(level);
       if (CheckLimits()) break;
       std::set<PartSet> next;
       for (std::size_t s = 0; s < level.size(); ++s) {

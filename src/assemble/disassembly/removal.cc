@@ -1,14 +1,17 @@
 #include "assemble/disassembly/removal.h"
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
 
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "assemble/common/error.h"
+#include "assemble/common/log.h"
+#include "assemble/common/timer.h"
 #include "assemble/geometry/collision.h"
 #include "assemble/geometry/penetration.h"
 #include "assemble/geometry/sampling.h"
@@ -21,8 +24,10 @@ using geometry::SignedDistanceField;
 
 const char* ToString(RemovalMethod method) {
   switch (method) {
-    case RemovalMethod::kTranslation: return "translation";
-    case RemovalMethod::kPhysics: return "physics";
+    case RemovalMethod::kTranslation:
+      return "translation";
+    case RemovalMethod::kPhysics:
+      return "physics";
   }
   return "unknown";
 }
@@ -72,6 +77,7 @@ struct PhysicsRemovalOracle::Model {
   };
   std::vector<PartData> parts;
   std::vector<std::vector<double>> initial_overlap;  // [a][b], symmetric
+  mutable physics::ContactSampleCache sample_cache;  // the pushes' contact samples, per part
 
   // Penetration of `moving` into `fixed` (and back) tolerated during a motion, on top of what
   // each sample already had at the start (see Baseline).
@@ -149,7 +155,8 @@ struct PhysicsRemovalOracle::Model {
         }
         const double phi = static_query.Distance(q);
         probe.min_distance = std::min(probe.min_distance, phi);
-        deepest = std::max(deepest, excess_of(phi, static_sdf.interior_band(), moving_allowance, i));
+        deepest =
+            std::max(deepest, excess_of(phi, static_sdf.interior_band(), moving_allowance, i));
       }
       // The reverse: the static part's samples near the moving part, in its field.
       if (!moving_query) moving_query.emplace(mg.sdf());
@@ -208,8 +215,8 @@ struct PhysicsRemovalOracle::Model {
       }
       // A sample at distance φ can move φ without entering; touching contacts advance by the
       // minimum step and are re-checked, so sliding along a face is allowed within tolerance.
-      double step = std::isfinite(probe.min_distance) ? std::max(min_step, probe.min_distance)
-                                                      : clearance;
+      double step =
+          std::isfinite(probe.min_distance) ? std::max(min_step, probe.min_distance) : clearance;
       step = std::min(step, 0.05 * diagonal);
       X.translation() += step * d;
       travelled += step;
@@ -222,7 +229,8 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
     : model_(std::make_unique<Model>()) {
   Model& m = *model_;
   const std::size_t n = assembly.num_parts();
-  ASSEMBLE_THROW_UNLESS(n <= kMaxParts, "disassembly supports at most {} parts, got {}", kMaxParts, n);
+  ASSEMBLE_THROW_UNLESS(n <= kMaxParts, "disassembly supports at most {} parts, got {}", kMaxParts,
+                        n);
   m.assembly = &assembly;
   m.options = options;
   m.diagonal = assembly.Diagonal();
@@ -233,7 +241,8 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
     Model::PartData& pd = m.parts[i];
     const PartGeometry& g = assembly.geometry(i);
     const geometry::Part& part = assembly.part(i);
-    pd.samples = geometry::SampleSurfaceUniform(part.mesh, static_cast<std::size_t>(options.samples_per_part),
+    pd.samples = geometry::SampleSurfaceUniform(part.mesh,
+                                                static_cast<std::size_t>(options.samples_per_part),
                                                 /*seed=*/i + 1)
                      .points;
     for (const Eigen::Vector3d& p : g.samples().points) pd.samples.push_back(p);
@@ -306,7 +315,8 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
     for (int a = 0; a < 3; ++a) {
       for (int b = a + 1; b < 3; ++b) {
         for (double sa : {1.0, -1.0}) {
-          for (double sb : {1.0, -1.0}) AddDirection(&dirs, sa * axes_W.col(a) + sb * axes_W.col(b));
+          for (double sb : {1.0, -1.0})
+            AddDirection(&dirs, sa * axes_W.col(a) + sb * axes_W.col(b));
         }
       }
     }
@@ -323,21 +333,25 @@ const std::vector<Eigen::Vector3d>& PhysicsRemovalOracle::sweep_directions(std::
   return model_->parts.at(part).sweep_directions;
 }
 
-Removal PhysicsRemovalOracle::TryRemove(std::size_t part, PartSet others) const {
+Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   const Model& m = *model_;
-  others &= ~Bit(part);
+  const std::size_t part = request.part;
+  ASSEMBLE_THROW_UNLESS(part < m.parts.size(), "TryRemove: part {} of {}", part, m.parts.size());
+  const PartSet others = request.others & ~Bit(part) & FullSet(m.parts.size());
   Removal failure;
   // 1. Straight translations, in order; the first that clears wins.
-  for (const Eigen::Vector3d& d : m.parts[part].sweep_directions) {
-    Removal sweep = m.Sweep(part, others, d);
-    failure.translation_sweeps += sweep.translation_sweeps;
-    failure.blockers |= sweep.blockers;
-    if (sweep.feasible) {
-      sweep.translation_sweeps = failure.translation_sweeps;
-      return sweep;
+  if (request.effort != RemovalEffort::kPhysics) {
+    for (const Eigen::Vector3d& d : m.parts[part].sweep_directions) {
+      Removal sweep = m.Sweep(part, others, d);
+      failure.translation_sweeps += sweep.translation_sweeps;
+      failure.blockers |= sweep.blockers;
+      if (sweep.feasible) {
+        sweep.translation_sweeps = failure.translation_sweeps;
+        return sweep;
+      }
     }
   }
-  if (!m.options.use_physics) return failure;
+  if (!m.options.use_physics || request.effort == RemovalEffort::kTranslation) return failure;
 
   // 2. Pushes: force f = m e_j along each ± axis, alone and with a screw torque ± about e_j
   //    (torque scaled like the force: the moment about e_j times e_j per unit length), and for
@@ -349,13 +363,33 @@ Removal PhysicsRemovalOracle::TryRemove(std::size_t part, PartSet others) const 
   };
   std::vector<Push> pushes;
   const std::vector<Eigen::Vector3d>& axes = m.parts[part].push_axes;
-  for (const Eigen::Vector3d& e : axes) pushes.push_back({mass.volume * e, Eigen::Vector3d::Zero()});
+  for (const Eigen::Vector3d& e : axes)
+    pushes.push_back({mass.volume * e, Eigen::Vector3d::Zero()});
   // Screw torques about each axis, scaled by the moment of inertia so that, in the overdamped
   // dynamics (twist = mobility × wrench), the commanded rotation is one turn per 1/16 of the part's
   // size of travel: the order of common thread pitches (an M16 nut: 2 mm on a 39 mm part). The
   // thread's flanks correct the rest.
+  // A thread is a helix about an axis of (near) rotational symmetry of the part, so the screws
+  // go about the most symmetric axes first: those whose inertia about the two directions
+  // perpendicular to them is most nearly equal. This only reorders them (the first success in
+  // the order wins, so it saves the failed screws tried before the right one: 8 of 14 pushes on
+  // the M16 nut).
   const double pitch = m.assembly->part(part).mesh.Diagonal() / 16.0;
-  for (const Eigen::Vector3d& e : axes) {
+  std::vector<std::pair<double, std::size_t>> by_symmetry;
+  for (std::size_t k = 0; k < axes.size(); ++k) {
+    const Eigen::Vector3d e_P = X_WP.linear().transpose() * axes[k];
+    Eigen::Matrix<double, 3, 2> plane;
+    plane.col(0) = e_P.unitOrthogonal();
+    plane.col(1) = e_P.cross(plane.col(0));
+    const Eigen::Matrix2d transverse = plane.transpose() * mass.inertia * plane;
+    const Eigen::Vector2d moments =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(transverse).eigenvalues();
+    by_symmetry.emplace_back((moments[1] - moments[0]) / std::max(moments.sum(), 1e-300), k);
+  }
+  std::stable_sort(by_symmetry.begin(), by_symmetry.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& [asymmetry, k] : by_symmetry) {
+    const Eigen::Vector3d& e = axes[k];
     const Eigen::Vector3d e_P = X_WP.linear().transpose() * e;
     const double moment = e_P.dot(mass.inertia * e_P);
     for (double s : {1.0, -1.0}) {
@@ -390,22 +424,43 @@ Removal PhysicsRemovalOracle::TryRemove(std::size_t part, PartSet others) const 
   base.clearance = m.clearance;
   base.max_travel = 3 * m.diagonal;
   base.path_resolution = 0.01 * m.diagonal;
+  base.cancelled = request.cancelled;
+  base.sample_cache = &m.sample_cache;
   // Pushes run in parallel batches of the machine's width, in a fixed order; the first success
   // in that order wins, and later batches are not run.
-  const std::size_t width = static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  const std::size_t width =
+      static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
   for (std::size_t begin = 0; begin < pushes.size(); begin += width) {
     const std::size_t end = std::min(pushes.size(), begin + width);
     std::vector<physics::PushResult> results(end - begin);
+    if (request.cancelled && request.cancelled()) {
+      failure.cancelled = true;
+      break;
+    }
     tbb::parallel_for(begin, end, [&](std::size_t k) {
       physics::PushOptions options = base;
       options.force_W = pushes[k].force;
       options.torque_W = pushes[k].torque;
-      results[k - begin] = physics::SimulatePush(m.assembly->geometry(part), X_WP, statics, options);
+      // A screw push commands one turn per `pitch` of travel; a thread it could follow has a
+      // pitch of that order (2 mm for the M16 nut against 2.4 mm commanded). A fifth of it per
+      // turn is the least headway that is still a screw and not a part spinning on an axle.
+      if (!options.torque_W.isZero()) options.min_advance_per_turn = 0.2 * pitch;
+      const Stopwatch clock;
+      results[k - begin] =
+          physics::SimulatePush(m.assembly->geometry(part), X_WP, statics, options);
+      const physics::PushResult& r = results[k - begin];
+      log::Debug(
+          "push part {} with {} present, #{} (force {:.2f} {:.2f} {:.2f}{}): {} after {} "
+          "steps, {:.1f} ms, {} lookups: {}",
+          part, Count(others), k, pushes[k].force.x(), pushes[k].force.y(), pushes[k].force.z(),
+          pushes[k].torque.isZero() ? "" : ", screw", physics::ToString(r.status), r.steps,
+          clock.ElapsedMs(), r.sdf_lookups, r.message);
     });
     for (std::size_t k = begin; k < end; ++k) {
       const physics::PushResult& r = results[k - begin];
       failure.simulations += 1;
       failure.numerical_warnings += r.numerical_warnings;
+      if (r.status == physics::PushStatus::kCancelled) failure.cancelled = true;
       if (r.status == physics::PushStatus::kRemoved && !r.path_W.empty()) {
         Removal removal;
         removal.feasible = true;
@@ -425,6 +480,7 @@ Removal PhysicsRemovalOracle::TryRemove(std::size_t part, PartSet others) const 
         }
       }
     }
+    if (failure.cancelled) break;
   }
   return failure;
 }

@@ -1,11 +1,11 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "assemble/disassembly/part_set.h"
 #include "assemble/geometry/assembly.h"
@@ -28,6 +28,25 @@ struct Removal {
   int translation_sweeps = 0;  ///< work done (for statistics)
   int simulations = 0;
   int numerical_warnings = 0;
+  /// The attempt was cut short by RemovalRequest::cancelled: the answer means nothing and must
+  /// not be cached.
+  bool cancelled = false;
+};
+
+/// How much a removal attempt may try. Straight sweeps cost milliseconds, pushes up to seconds,
+/// so the planner asks for sweeps first and pushes only where it still needs an answer.
+enum class RemovalEffort {
+  kTranslation,  ///< straight translation sweeps only
+  kPhysics,      ///< pushed simulations only (the caller already tried the sweeps)
+  kFull,         ///< sweeps, then pushes
+};
+
+struct RemovalRequest {
+  std::size_t part = 0;
+  PartSet others = 0;  ///< parts present besides `part` (the bit of `part` is ignored)
+  RemovalEffort effort = RemovalEffort::kFull;
+  /// Polled during long work (pushes); true gives up with Removal::cancelled. Empty: never.
+  std::function<bool()> cancelled;
 };
 
 /// Answers "can `part` leave when exactly the parts in `others` are still present at their
@@ -35,7 +54,11 @@ struct Removal {
 class RemovalOracle {
  public:
   virtual ~RemovalOracle() = default;
-  virtual Removal TryRemove(std::size_t part, PartSet others) const = 0;
+  virtual Removal TryRemove(const RemovalRequest& request) const = 0;
+  /// Shorthand for a full attempt that is never cancelled.
+  Removal TryRemove(std::size_t part, PartSet others) const {
+    return TryRemove(RemovalRequest{part, others, RemovalEffort::kFull, {}});
+  }
 };
 
 /// Which push directions the physics oracle tries.
@@ -66,7 +89,8 @@ class PhysicsRemovalOracle : public RemovalOracle {
  public:
   PhysicsRemovalOracle(const geometry::Assembly& assembly, const RemovalOptions& options);
   ~PhysicsRemovalOracle() override;
-  Removal TryRemove(std::size_t part, PartSet others) const override;
+  using RemovalOracle::TryRemove;
+  Removal TryRemove(const RemovalRequest& request) const override;
 
   double penetration_tolerance() const;
   /// The overlap measured at the assembled pose between two parts (0 for most pairs).

@@ -1,15 +1,17 @@
 #include "assemble/physics/push_simulator.h"
 
+#include <fmt/format.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
-#include <fmt/format.h>
 
 #include "assemble/common/error.h"
 #include "assemble/geometry/sampling.h"
@@ -27,6 +29,8 @@ const char* ToString(PushStatus status) {
       return "step limit";
     case PushStatus::kNumericalFailure:
       return "numerical failure";
+    case PushStatus::kCancelled:
+      return "cancelled";
   }
   return "unknown";
 }
@@ -39,6 +43,7 @@ using Eigen::Vector3d;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
+constexpr int kCancelPollSteps = 16;     // steps between polls of PushOptions::cancelled
 constexpr int kChunkSize = 32;           // samples per culling chunk (consecutive in Morton order)
 constexpr int kMaxBackoffs = 6;          // step halvings before a step counts as blocked
 constexpr double kSharpEdgeCos = 0.866;  // edges whose faces meet at more than 30° are sampled
@@ -47,6 +52,8 @@ constexpr double kMarginVoxels = 0.25;   // lookup error allowed for, in voxels 
 constexpr double kMinGradient = 0.1;     // |∇φ| below this: direction unknown (deep, or a ridge)
 constexpr double kStiffnessFactor = 4;   // one contact at tolerance / this balances the push
 constexpr double kStallFraction = 0.5;   // stall: less than this × step_length over stall_steps
+constexpr double kMinHeadway = 0.05;     // no headway: less than this share of the free advance
+constexpr double kTurnAdvanceSteps = 2;  // no headway: advancing less than this × step_length
 constexpr double kRestFraction = 1e-6;   // at rest: steps below this × step_length ...
 constexpr int kRestSteps = 10;           // ... this many times in a row
 constexpr double kStickCreep = 1e-5;     // a sticking contact creeps less than this × step_length
@@ -211,6 +218,36 @@ SampleSet ContactSamples(const geometry::PartGeometry& part, std::size_t target)
   return MakeSampleSet(points);
 }
 
+}  // namespace
+
+struct ContactSampleCache::Impl {
+  std::mutex mutex;
+  std::map<std::pair<const geometry::PartGeometry*, std::size_t>, std::shared_ptr<const SampleSet>>
+      sets;
+};
+
+ContactSampleCache::ContactSampleCache() : impl_(std::make_unique<Impl>()) {}
+ContactSampleCache::~ContactSampleCache() = default;
+
+namespace {
+
+// ContactSamples through the cache when there is one (built outside the lock: two threads may
+// build the same set at once, and the first stored wins; both are identical).
+std::shared_ptr<const SampleSet> CachedContactSamples(const geometry::PartGeometry& part,
+                                                      std::size_t target,
+                                                      ContactSampleCache* cache) {
+  if (cache == nullptr) return std::make_shared<const SampleSet>(ContactSamples(part, target));
+  ContactSampleCache::Impl& impl = cache->impl();
+  const auto key = std::make_pair(&part, target);
+  {
+    const std::lock_guard<std::mutex> lock(impl.mutex);
+    if (auto it = impl.sets.find(key); it != impl.sets.end()) return it->second;
+  }
+  auto built = std::make_shared<const SampleSet>(ContactSamples(part, target));
+  const std::lock_guard<std::mutex> lock(impl.mutex);
+  return impl.sets.emplace(key, std::move(built)).first->second;
+}
+
 // ---- per-call simulation state ----
 
 // How far the moving part can have moved since the start, summed over the accepted and the tried
@@ -262,7 +299,7 @@ struct StaticState {
   double margin = 0;          // lookup error allowed for in culling (a fraction of a voxel)
   bool active = false;        // near the moving part; its pair states are live
   std::unique_ptr<geometry::SignedDistanceField::Query> query;
-  SampleSet samples;  // its own contact samples (static frame), built on first activation
+  std::shared_ptr<const SampleSet> samples;  // its contact samples (static frame), on activation
   std::vector<Vector3d> samples_W;
   std::vector<Vector3d> chunk_centers_W;
   PairState moving_in_static;  // the moving part's samples in this body's field
@@ -282,8 +319,8 @@ struct Evaluation {
 class ContactModel {
  public:
   ContactModel(const geometry::PartGeometry& moving, const std::vector<StaticBody>& statics,
-               int surface_samples)
-      : moving_query_(moving.sdf()), surface_samples_(surface_samples) {
+               int surface_samples, ContactSampleCache* cache)
+      : moving_query_(moving.sdf()), surface_samples_(surface_samples), cache_(cache) {
     const geometry::MassProperties& mass = moving.mass_properties();
     mass_ = mass.volume;
     com_M_ = mass.center_of_mass;
@@ -296,11 +333,13 @@ class ContactModel {
     }
     moving_margin_ = kMarginVoxels * moving.sdf().voxel_size();
     moving_area_ = moving.part().mesh.SurfaceArea();
-    moving_samples_ = ContactSamples(moving, static_cast<std::size_t>(surface_samples));
-    for (const Vector3d& p : moving_samples_.points) {
+    moving_samples_ptr_ =
+        CachedContactSamples(moving, static_cast<std::size_t>(surface_samples), cache_);
+    const SampleSet& moving_samples = *moving_samples_ptr_;
+    for (const Vector3d& p : moving_samples.points) {
       moving_radii_.push_back((p - com_M_).norm());
     }
-    for (const Chunk& c : moving_samples_.chunks) {
+    for (const Chunk& c : moving_samples.chunks) {
       moving_chunk_radii_.push_back((c.center - com_M_).norm() + c.radius);
     }
     statics_.resize(statics.size());
@@ -373,15 +412,17 @@ class ContactModel {
       const double area = geometry.part().mesh.SurfaceArea();
       const double density = surface_samples_ / std::max(moving_area_, 1e-300);
       const double wanted = std::clamp(density * area, 1024.0, 16.0 * surface_samples_);
-      s.samples = ContactSamples(geometry, static_cast<std::size_t>(wanted));
-      s.samples_W.reserve(s.samples.points.size());
-      for (const Vector3d& p : s.samples.points) s.samples_W.push_back(s.body->X_WS * p);
-      for (const Chunk& c : s.samples.chunks) s.chunk_centers_W.push_back(s.body->X_WS * c.center);
+      s.samples = CachedContactSamples(geometry, static_cast<std::size_t>(wanted), cache_);
+      s.samples_W.reserve(s.samples->points.size());
+      for (const Vector3d& p : s.samples->points) s.samples_W.push_back(s.body->X_WS * p);
+      for (const Chunk& c : s.samples->chunks) {
+        s.chunk_centers_W.push_back(s.body->X_WS * c.center);
+      }
     }
     s.moving_in_static.Reset(moving_radii_, moving_chunk_radii_);
     // Static samples start with the moving part's radius: any of its points may reach them.
-    s.static_in_moving.Reset(std::vector<double>(s.samples.points.size(), radius_),
-                             std::vector<double>(s.samples.chunks.size(), radius_));
+    s.static_in_moving.Reset(std::vector<double>(s.samples->points.size(), radius_),
+                             std::vector<double>(s.samples->chunks.size(), radius_));
     s.active = true;
   }
 
@@ -468,9 +509,10 @@ class ContactModel {
     PairState& pair = s.moving_in_static;
     const Isometry3d X_SM = s.X_SW * X_WM;
     const double allowed = s.body->allowed_penetration;
-    for (std::size_t c = 0; c < moving_samples_.chunks.size(); ++c) {
+    const SampleSet& moving_samples = *moving_samples_ptr_;
+    for (std::size_t c = 0; c < moving_samples.chunks.size(); ++c) {
       if (travel.At(pair.chunk_radius[c]) < pair.chunk_key[c]) continue;
-      const Chunk& chunk = moving_samples_.chunks[c];
+      const Chunk& chunk = moving_samples.chunks[c];
       const double chunk_gap = BoxDistance(s.box_S, X_SM * chunk.center) - chunk.radius;
       if (chunk_gap > s.margin) {
         const double r = pair.chunk_radius[c];
@@ -485,7 +527,7 @@ class ContactModel {
           chunk_key = std::min(chunk_key, pair.key[i]);
           continue;
         }
-        const Vector3d p_S = X_SM * moving_samples_.points[i];
+        const Vector3d p_S = X_SM * moving_samples.points[i];
         const double box_distance = BoxDistance(s.box_S, p_S);
         if (box_distance > s.margin) {
           const double key = travel.At(r) + kBoundSafety * (box_distance - s.margin);
@@ -508,9 +550,10 @@ class ContactModel {
                               Evaluation* eval) {
     PairState& pair = s.static_in_moving;
     const double allowed = s.body->allowed_penetration;
-    for (std::size_t c = 0; c < s.samples.chunks.size(); ++c) {
+    const SampleSet& static_samples = *s.samples;
+    for (std::size_t c = 0; c < static_samples.chunks.size(); ++c) {
       if (travel.At(pair.chunk_radius[c]) < pair.chunk_key[c]) continue;
-      const Chunk& chunk = s.samples.chunks[c];
+      const Chunk& chunk = static_samples.chunks[c];
       // Clear of the moving part's bounding sphere, or else of its box.
       const double centre_distance = (s.chunk_centers_W[c] - com_W).norm();
       double chunk_gap = centre_distance - chunk.radius - radius_;
@@ -562,7 +605,8 @@ class ContactModel {
   double radius_ = 0;
   double moving_margin_ = 0;
   double moving_area_ = 0;
-  SampleSet moving_samples_;
+  ContactSampleCache* cache_;
+  std::shared_ptr<const SampleSet> moving_samples_ptr_;
   std::vector<double> moving_radii_;
   std::vector<double> moving_chunk_radii_;
   std::vector<StaticState> statics_;
@@ -841,7 +885,7 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
                             torque_W.z()));
   }
 
-  ContactModel model(moving, statics, options.surface_samples);
+  ContactModel model(moving, statics, options.surface_samples, options.sample_cache);
   const double m = model.mass();
   const double radius = model.radius();
   const Vector3d& com_M = model.com_M();
@@ -908,11 +952,34 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
   };
 
   if (removed(X)) return finish(PushStatus::kRemoved, "already clear at the start");
+  // Turning in place: a screw torque can spin a part on an axle for ever, or drive it along at a
+  // crawl. After every full turn the centre of mass must have advanced min_advance_per_turn.
+  const double min_advance_per_turn =
+      std::max(kTurnAdvanceSteps * opt.step, options.min_advance_per_turn);
+  Vector3d com_checkpoint = com_start;
+  double rotation_checkpoint = 0;
+  // Creeping or jittering: every full turn's worth of steps (a point at the part's radius moving
+  // 2π radius), the centre of mass must have made headway: a pure push a share of what it makes
+  // when free (turn_steps × step), a push with a torque min_advance_per_turn for each turn it
+  // turned in that window (a thread's pitch, not the commanded ratio, sets a screw's headway).
+  const int turn_steps = std::max(
+      options.stall_steps, static_cast<int>(std::ceil(2 * M_PI * radius / opt.step)));
+  const double min_window_advance =
+      std::max(kTurnAdvanceSteps * opt.step,
+               torque_norm > 0 ? 0.0 : kMinHeadway * turn_steps * opt.step);
+  Vector3d com_window_start = com_start;
+  double window_rotation_start = 0;
 
   while (true) {
+    if (options.cancelled && result.steps % kCancelPollSteps == 0 && options.cancelled()) {
+      return finish(PushStatus::kCancelled, fmt::format("cancelled after {} steps", result.steps));
+    }
     if (result.steps >= options.max_steps) {
       return finish(PushStatus::kStepLimit,
-                    fmt::format("still moving after {} steps", options.max_steps));
+                    fmt::format("still moving after {} steps (centre of mass {:.4g} from the "
+                                "start, turned {:.3g} rad in all)",
+                                options.max_steps, (X * com_M - com_start).norm(),
+                                travel.rotation));
     }
     // Wrench about the centre of mass and contact stiffness, in the world frame.
     const Matrix3d R = X.linear();
@@ -1028,6 +1095,31 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
       return finish(PushStatus::kStepLimit,
                     fmt::format("centre of mass moved {:.4g}, beyond max_travel {:.4g}", distance,
                                 opt.max_travel));
+    }
+    if (travel.rotation - rotation_checkpoint >= 2 * M_PI) {
+      const double advance = (X * com_M - com_checkpoint).norm();
+      if (advance < min_advance_per_turn) {
+        return finish(PushStatus::kStuck,
+                      fmt::format("turning in place: the centre of mass moved {:.3g} in the last "
+                                  "turn, less than {:.3g} (after {} steps)",
+                                  advance, min_advance_per_turn, result.steps));
+      }
+      com_checkpoint = X * com_M;
+      rotation_checkpoint = travel.rotation;
+    }
+    if (result.steps % turn_steps == 0) {
+      const double advance = (X * com_M - com_window_start).norm();
+      const double wanted =
+          std::max(min_window_advance, options.min_advance_per_turn *
+                                           (travel.rotation - window_rotation_start) / (2 * M_PI));
+      if (advance < wanted) {
+        return finish(PushStatus::kStuck,
+                      fmt::format("no headway: the centre of mass moved {:.3g} over the last {} "
+                                  "steps, less than {:.3g} (after {} steps)",
+                                  advance, turn_steps, wanted, result.steps));
+      }
+      com_window_start = X * com_M;
+      window_rotation_start = travel.rotation;
     }
     Isometry3d& slot = history[static_cast<std::size_t>(result.steps % options.stall_steps)];
     if (result.steps >= options.stall_steps &&

@@ -1,10 +1,11 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "assemble/geometry/assembly.h"
 
@@ -21,6 +22,23 @@ struct StaticBody {
   /// Penetration (length) into or by this part that is never resisted, e.g. a known modelling
   /// overlap. Contacts resist only penetration beyond it.
   double allowed_penetration = 0;
+};
+
+/// Contact samples (see PushOptions::surface_samples) kept across calls, so that many pushes of
+/// the same parts build each part's samples once. Thread-safe; it holds pointers to the
+/// PartGeometry objects it has seen, so it must not outlive them.
+class ContactSampleCache {
+ public:
+  ContactSampleCache();
+  ~ContactSampleCache();
+  ContactSampleCache(const ContactSampleCache&) = delete;
+  ContactSampleCache& operator=(const ContactSampleCache&) = delete;
+
+  struct Impl;
+  Impl& impl() const { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Options of SimulatePush. Lengths are in the parts' units; a length left at 0 is derived from
@@ -50,6 +68,12 @@ struct PushOptions {
   /// kStuck when no point of the part moved more than half a step_length over this many steps
   /// (or sooner, when the steps shrink to nothing: the contacts balance the push).
   int stall_steps = 200;
+  /// kStuck when the part turns a full turn (its rotations summed) and its centre of mass ends
+  /// less than this (length) from where the turn began: a screw torque that spins a part on an
+  /// axle, or drives it along far slower than any thread it could be on. Whatever this is, every
+  /// full turn's worth of steps (a point at the part's radius moving 2π radius, at least
+  /// stall_steps) the centre of mass must move twice the step length, turning or not.
+  double min_advance_per_turn = 0;
   /// Coulomb coefficient of the penalty contacts (0: frictionless). Friction opposes each
   /// contact's sliding; when it would reverse the motion the part sticks (kStuck).
   double friction = 0.0;
@@ -67,6 +91,12 @@ struct PushOptions {
   /// and corners, then area-uniform points, up to this total (at least the 1024). Static parts
   /// are sampled at the same density (at least 1024 and at most 16 times this many points each).
   int surface_samples = 2048;
+  /// Polled every few steps; when it returns true the push ends with kCancelled (a time limit or
+  /// Ctrl-C of the caller). Empty: never cancelled.
+  std::function<bool()> cancelled;
+  /// Where to keep contact samples between calls (null: built for this call only). The samples
+  /// are the same either way.
+  ContactSampleCache* sample_cache = nullptr;
 };
 
 enum class PushStatus {
@@ -74,8 +104,10 @@ enum class PushStatus {
   kStuck,             ///< no progress, at rest, friction holds, or every halved step too deep
   kStepLimit,         ///< max_steps or max_travel reached while still moving
   kNumericalFailure,  ///< a non-finite input, wrench or pose; the path ends at the last good pose
+  kCancelled,         ///< PushOptions::cancelled said stop; says nothing about the part
 };
-const char* ToString(PushStatus status);  ///< "removed", "stuck", "step limit", "numerical failure"
+const char* ToString(
+    PushStatus status);  ///< "removed", "stuck", "step limit", "numerical failure", "cancelled"
 
 struct PushResult {
   PushStatus status = PushStatus::kNumericalFailure;

@@ -1,5 +1,8 @@
 #include "assemble/disassembly/planner.h"
 
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <map>
 #include <memory>
@@ -7,9 +10,6 @@
 #include <set>
 #include <unordered_map>
 #include <unordered_set>
-
-#include <fmt/format.h>
-#include <tbb/parallel_for.h>
 
 #include "assemble/common/error.h"
 #include "assemble/common/interrupt.h"
@@ -20,11 +20,16 @@ namespace assemble::disassembly {
 
 const char* ToString(PlanStatus status) {
   switch (status) {
-    case PlanStatus::kSolved: return "solved";
-    case PlanStatus::kNoSolution: return "no-solution";
-    case PlanStatus::kStateLimit: return "state-limit";
-    case PlanStatus::kTimeLimit: return "time-limit";
-    case PlanStatus::kInterrupted: return "interrupted";
+    case PlanStatus::kSolved:
+      return "solved";
+    case PlanStatus::kNoSolution:
+      return "no-solution";
+    case PlanStatus::kStateLimit:
+      return "state-limit";
+    case PlanStatus::kTimeLimit:
+      return "time-limit";
+    case PlanStatus::kInterrupted:
+      return "interrupted";
   }
   return "unknown";
 }
@@ -83,8 +88,8 @@ class RemovalCache {
 };
 
 struct Answer {
-  bool removable = false;     // feasible and executable
-  bool sweeps_only = false;   // a failure of the sweeps alone: pushes not tried yet
+  bool removable = false;      // feasible and executable
+  bool sweeps_only = false;    // a failure of the sweeps alone: pushes not tried yet
   PartSet sweep_blockers = 0;  // with sweeps_only
   Removal removal;
 };
@@ -93,8 +98,12 @@ class Search {
  public:
   Search(const geometry::Assembly& assembly, const RemovalOracle& oracle,
          const ExecutabilityCheck& exec, const PlannerOptions& options, DisassemblyResult* result)
-      : n_(assembly.num_parts()), oracle_(oracle), exec_(exec), options_(options),
-        result_(result), cache_(n_) {}
+      : n_(assembly.num_parts()),
+        oracle_(oracle),
+        exec_(exec),
+        options_(options),
+        result_(result),
+        cache_(n_) {}
 
   // Answers "which parts of `states[s]` can go" for the parts `asked[s]` of each state, trying
   // no more than `effort` (kTranslation: sweeps only; kPhysics: pushes for parts whose sweeps
@@ -136,7 +145,8 @@ class Search {
           }
           job.sweep_blockers |= blockers;
           return false;
-        case RemovalCache::Hit::kNone: return false;
+        case RemovalCache::Hit::kNone:
+          return false;
       }
       return false;
     };
@@ -166,8 +176,8 @@ class Search {
           computed[k].cancelled = true;
           return;
         }
-        computed[k] = oracle_.TryRemove(
-            RemovalRequest{round[k].part, round[k].others, effort, cancelled});
+        computed[k] =
+            oracle_.TryRemove(RemovalRequest{round[k].part, round[k].others, effort, cancelled});
       });
       for (std::size_t k = 0; k < round.size(); ++k) {
         const Job& job = round[k];
@@ -399,8 +409,9 @@ DisassemblyResult PlanDisassembly(const geometry::Assembly& assembly, const Remo
     result.status = PlanStatus::kSolved;
   } else {
     result.status = PlanStatus::kNoSolution;
-    result.message = "no feasible disassembly sequence: every state reached leaves parts that "
-                     "cannot be removed";
+    result.message =
+        "no feasible disassembly sequence: every state reached leaves parts that "
+        "cannot be removed";
   }
   if (result.status != PlanStatus::kSolved) {
     result.removal_order.clear();

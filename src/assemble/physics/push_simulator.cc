@@ -962,11 +962,10 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
   // 2π radius), the centre of mass must have made headway: a pure push a share of what it makes
   // when free (turn_steps × step), a push with a torque min_advance_per_turn for each turn it
   // turned in that window (a thread's pitch, not the commanded ratio, sets a screw's headway).
-  const int turn_steps = std::max(
-      options.stall_steps, static_cast<int>(std::ceil(2 * M_PI * radius / opt.step)));
-  const double min_window_advance =
-      std::max(kTurnAdvanceSteps * opt.step,
-               torque_norm > 0 ? 0.0 : kMinHeadway * turn_steps * opt.step);
+  const int turn_steps =
+      std::max(options.stall_steps, static_cast<int>(std::ceil(2 * M_PI * radius / opt.step)));
+  const double min_window_advance = std::max(
+      kTurnAdvanceSteps * opt.step, torque_norm > 0 ? 0.0 : kMinHeadway * turn_steps * opt.step);
   Vector3d com_window_start = com_start;
   double window_rotation_start = 0;
 
@@ -975,11 +974,11 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
       return finish(PushStatus::kCancelled, fmt::format("cancelled after {} steps", result.steps));
     }
     if (result.steps >= options.max_steps) {
-      return finish(PushStatus::kStepLimit,
-                    fmt::format("still moving after {} steps (centre of mass {:.4g} from the "
-                                "start, turned {:.3g} rad in all)",
-                                options.max_steps, (X * com_M - com_start).norm(),
-                                travel.rotation));
+      return finish(
+          PushStatus::kStepLimit,
+          fmt::format("still moving after {} steps (centre of mass {:.4g} from the "
+                      "start, turned {:.3g} rad in all)",
+                      options.max_steps, (X * com_M - com_start).norm(), travel.rotation));
     }
     // Wrench about the centre of mass and contact stiffness, in the world frame.
     const Matrix3d R = X.linear();

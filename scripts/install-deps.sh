@@ -12,6 +12,7 @@ packages=(
   libassimp-dev libtinyobjloader-dev  # mesh readers
   libqhull-dev                        # convex hulls
   libopenvdb-dev libboost-iostreams-dev  # signed distance fields (OpenVDB's Find module needs Boost.Iostreams)
+  libjs-three                         # three.js r111, copied next to the plan viewer page
 )
 
 missing=()

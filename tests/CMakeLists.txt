@@ -39,3 +39,24 @@ assemble_add_test(disassembly_test SOURCES disassembly/planner_test.cc LABELS un
   DEPS assemble::disassembly)
 assemble_add_test(real_disassembly_test SOURCES disassembly/real_assemblies_disassembly_test.cc
   LABELS slow DEPS assemble::disassembly assemble::io)
+
+# The plan writer and the viewer; plan_test leaves a viewer page in viewer_fixture for the
+# browser test (Debian chromium + npm playwright-core, see scripts/install-viewer-test-deps.sh;
+# skipped with a message when either is missing).
+set(ASSEMBLE_VIEWER_FIXTURE ${CMAKE_BINARY_DIR}/tests/viewer_fixture)
+add_executable(plan_test plan/plan_test.cc)
+target_link_libraries(plan_test PRIVATE assemble::plan assemble::io nlohmann_json::nlohmann_json
+  assemble_test_util GTest::gtest_main)
+gtest_discover_tests(plan_test PROPERTIES LABELS unit
+  ENVIRONMENT "ASSEMBLE_VIEWER_FIXTURE=${ASSEMBLE_VIEWER_FIXTURE}"
+  FIXTURES_SETUP viewer_fixture DISCOVERY_TIMEOUT 60)
+set(ASSEMBLE_NODE_MODULES ${CMAKE_BINARY_DIR}/web/node_modules CACHE PATH
+  "node_modules with playwright-core for the viewer's browser test")
+find_program(NODE_EXECUTABLE node)
+if(NODE_EXECUTABLE)
+  add_test(NAME viewer_browser_test
+    COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer_browser_test.js
+            ${ASSEMBLE_VIEWER_FIXTURE})
+  set_tests_properties(viewer_browser_test PROPERTIES LABELS unit SKIP_RETURN_CODE 77
+    ENVIRONMENT "NODE_PATH=${ASSEMBLE_NODE_MODULES}" FIXTURES_REQUIRED viewer_fixture TIMEOUT 120)
+endif()

@@ -4,6 +4,7 @@ assemble_add_module(geometry
     collision.cc
     convex_hull.cc
     mass_properties.cc
+    mesh_penetration.cc
     mesh_clean.cc
     penetration.cc
     primitives.cc

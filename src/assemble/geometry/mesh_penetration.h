@@ -1,0 +1,32 @@
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "assemble/geometry/collision.h"
+
+namespace assemble::geometry {
+
+/// Points of a mesh (its frame) that MeshPenetrationDepth tests against the other mesh: every
+/// vertex plus `samples` area-uniform surface points (seeded), so that an edge crossing a face
+/// with no vertex inside is still seen.
+std::vector<Eigen::Vector3d> PenetrationProbes(const TriangleMesh& mesh, std::size_t samples,
+                                               std::uint64_t seed = 1);
+
+/// Deepest penetration of two posed meshes found at their probe points, from FCL and the
+/// generalised winding number only (independent of the signed distance fields the planner uses):
+/// a probe of one mesh farther than `tolerance` from the other's surface (FCL point-to-surface
+/// distance) and inside it (winding number ≥ 0.5) penetrates by that distance. Probes within
+/// `tolerance` of the surface count as touching and are not tested for insideness, which keeps
+/// the check cheap along sliding contacts. 0 when the meshes are apart, touch, or overlap by at
+/// most `tolerance`. Cost: one FCL collision query; when the surfaces cross (or one may contain
+/// the other), one distance query per probe inside the other's bounding box and a winding
+/// number (O(faces)) per probe deeper than `tolerance`.
+double MeshPenetrationDepth(const CollisionMesh& a, const std::vector<Eigen::Vector3d>& probes_a,
+                            const Eigen::Isometry3d& X_WA, const CollisionMesh& b,
+                            const std::vector<Eigen::Vector3d>& probes_b,
+                            const Eigen::Isometry3d& X_WB, double tolerance);
+
+}  // namespace assemble::geometry

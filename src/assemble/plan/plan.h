@@ -1,0 +1,69 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "assemble/geometry/assembly.h"
+
+/// The multi-level plan (`assemble-plan/1`, ../shared/ARCHITECTURE.md and docs/formats.md): the
+/// assembly order, for each step the part's motion from its resting pose to its assembled pose
+/// and where the robot touches it.
+namespace assemble::plan {
+
+/// Where the robot touches the moving part. Points, normals and the force are in the part frame.
+struct PlanContact {
+  enum class Kind { kNone, kGrasp, kPush };
+  Kind kind = Kind::kNone;
+  std::vector<Eigen::Vector3d> points_P;   ///< grasp: 2 points; push: 1
+  std::vector<Eigen::Vector3d> normals_P;  ///< outward surface normals at the points
+  Eigen::Vector3d force_P = Eigen::Vector3d::Zero();  ///< push only: force applied at the point
+  double quality = 0;   ///< grasp: Ferrari–Canny ε; push: 0
+  double residual = 0;  ///< push only: relative wrench residual
+  double mu = 0.2;      ///< friction coefficient the contact was chosen for
+  /// Grasp only: the gripper frame G in the part frame (fingers close along G's y axis, approach
+  /// along its z axis), for finger checks.
+  Eigen::Isometry3d X_PG = Eigen::Isometry3d::Identity();
+  std::string status;   ///< why there is no contact, or how it was chosen
+};
+const char* ToString(PlanContact::Kind kind);  ///< "none", "grasp", "push"
+
+struct PlanStep {
+  std::size_t part = 0;                 ///< index into the assembly
+  std::vector<std::size_t> statics;     ///< parts assembled before this step
+  std::vector<Eigen::Isometry3d> path;  ///< X_WP from the resting pose to the assembled pose
+  std::size_t insertion_start = 0;      ///< index in path where the reversed removal path starts
+  PlanContact contact;
+  std::string motion_status = "ok";     ///< "ok" or why the motion could not be planned
+  double path_length = 0;               ///< centroid travel (length units)
+};
+
+struct PlanTimes {
+  double sequence_ms = 0, motion_ms = 0, contact_ms = 0, total_ms = 0;
+};
+
+/// A complete plan for `assembly` (which it does not own).
+struct Plan {
+  const geometry::Assembly* assembly = nullptr;
+  std::vector<Eigen::Isometry3d> X_WP_rest;  ///< per part
+  std::vector<std::size_t> sequence;         ///< assembly order
+  std::vector<PlanStep> steps;               ///< one per part, in sequence order
+  std::uint64_t seed = 1;
+  PlanTimes times;
+  double table_height = 0;  ///< along up
+};
+
+/// Length of the path travelled by the part's bounding-box centre.
+double PathLength(const geometry::Part& part, const std::vector<Eigen::Isometry3d>& path);
+
+/// Writes OUTDIR/plan.json (assemble-plan/1) and OUTDIR/meshes/<n>.obj (each part's cleaned
+/// mesh in its part frame, referenced from the JSON by a relative path), each atomically.
+/// Returns the path of plan.json.
+std::filesystem::path WritePlan(const Plan& plan, const std::filesystem::path& outdir);
+
+/// The plan as assemble-plan/1 JSON text (mesh paths as WritePlan writes them).
+std::string PlanToJson(const Plan& plan);
+
+}  // namespace assemble::plan

@@ -1,0 +1,347 @@
+// The assemble plan viewer: steps through an assemble-plan/1 plan with three.js (Debian's
+// libjs-three r111, global THREE, and its examples/js OrbitControls). Static page: the plan and
+// the meshes come from plan-data.js (window.ASSEMBLE_PLAN), so it works from file:// as well as
+// from a web server, offline.
+(function () {
+  'use strict';
+
+  const COLORS = {
+    moving: 0xe8711a,
+    assembled: 0x6f8fb3,
+    waiting: 0x8a8f94,
+    contact: 0xff3b3b,
+    path: 0xffd166,
+    table: 0x3a4047,
+  };
+
+  function fail(message) {
+    const box = document.getElementById('error');
+    box.textContent = message;
+    box.style.display = 'block';
+    console.error(message);
+  }
+
+  function matrixFromPose(pose) {  // 4x4 row-major nested array
+    const m = new THREE.Matrix4();
+    m.set(pose[0][0], pose[0][1], pose[0][2], pose[0][3],
+          pose[1][0], pose[1][1], pose[1][2], pose[1][3],
+          pose[2][0], pose[2][1], pose[2][2], pose[2][3],
+          0, 0, 0, 1);
+    return m;
+  }
+
+  function decompose(pose) {
+    const p = new THREE.Vector3(), q = new THREE.Quaternion(), s = new THREE.Vector3();
+    matrixFromPose(pose).decompose(p, q, s);
+    return { p: p, q: q };
+  }
+
+  function fmt(x, digits) {
+    if (x === undefined || x === null || Number.isNaN(x)) return '–';
+    return Number(x).toPrecision(digits || 3);
+  }
+
+  function main() {
+    const data = window.ASSEMBLE_PLAN;
+    if (!data || !data.plan) return fail('plan-data.js is missing or holds no plan');
+    if (typeof THREE === 'undefined') return fail('three.min.js did not load');
+    const plan = data.plan;
+    const parts = plan.assembly.parts;
+    const partById = {};
+    parts.forEach(function (p) { partById[p.id] = p; });
+    const up = new THREE.Vector3().fromArray(plan.assembly.up || [0, 0, 1]).normalize();
+    document.getElementById('title').textContent =
+        (plan.assembly.name || 'assembly') + ' — ' + plan.steps.length + ' steps (' +
+        (plan.units || 'unknown') + ')';
+
+    // ---- scene ----
+    const container = document.getElementById('view');
+    let renderer;
+    try {
+      renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    } catch (e) {
+      return fail('WebGL is not available: ' + e.message);
+    }
+    renderer.setPixelRatio(window.devicePixelRatio || 1);
+    renderer.setSize(container.clientWidth, container.clientHeight);
+    renderer.setClearColor(0x1e2226);
+    container.appendChild(renderer.domElement);
+    const scene = new THREE.Scene();
+    scene.add(new THREE.HemisphereLight(0xffffff, 0x404850, 0.75));
+    const sun = new THREE.DirectionalLight(0xffffff, 0.6);
+    scene.add(sun);
+
+    // ---- meshes, one per part ----
+    const objects = {};  // id -> {mesh, centroid (part frame), assembled {p,q}, resting {p,q}}
+    const worldBox = new THREE.Box3();
+    parts.forEach(function (part) {
+      const m = data.meshes[part.id];
+      if (!m) return fail('no mesh for part ' + part.id);
+      const geometry = new THREE.BufferGeometry();
+      geometry.setAttribute('position', new THREE.Float32BufferAttribute(m.positions, 3));
+      geometry.setIndex(m.indices);
+      geometry.computeVertexNormals();
+      geometry.computeBoundingBox();
+      const material = new THREE.MeshStandardMaterial({
+        color: COLORS.assembled, metalness: 0.1, roughness: 0.65, transparent: true, opacity: 1,
+        flatShading: true,
+        side: THREE.DoubleSide });
+      const mesh = new THREE.Mesh(geometry, material);
+      mesh.matrixAutoUpdate = true;
+      scene.add(mesh);
+      const centroid = geometry.boundingBox.getCenter(new THREE.Vector3());
+      const assembled = decompose(part.assembled_pose);
+      const resting = decompose(part.resting_pose || part.assembled_pose);
+      objects[part.id] = { mesh: mesh, centroid: centroid, assembled: assembled, resting: resting };
+      [assembled, resting].forEach(function (pose) {
+        const b = geometry.boundingBox.clone().applyMatrix4(
+            new THREE.Matrix4().compose(pose.p, pose.q, new THREE.Vector3(1, 1, 1)));
+        worldBox.union(b);
+      });
+    });
+    const size = worldBox.getSize(new THREE.Vector3()).length();
+    const center = worldBox.getCenter(new THREE.Vector3());
+
+    // Table: the plane through the blueprint's lowest point, normal to up.
+    let tableHeight = Infinity;
+    parts.forEach(function (part) {
+      const m = data.meshes[part.id];
+      const X = matrixFromPose(part.assembled_pose);
+      const v = new THREE.Vector3();
+      for (let i = 0; i < m.positions.length; i += 3) {
+        v.set(m.positions[i], m.positions[i + 1], m.positions[i + 2]).applyMatrix4(X);
+        tableHeight = Math.min(tableHeight, v.dot(up));
+      }
+    });
+    const table = new THREE.Mesh(
+        new THREE.PlaneBufferGeometry(1.6 * size, 1.6 * size),
+        new THREE.MeshStandardMaterial({ color: COLORS.table, roughness: 1, metalness: 0,
+                                         side: THREE.DoubleSide }));
+    table.quaternion.setFromUnitVectors(new THREE.Vector3(0, 0, 1), up);
+    const centerOnTable = center.clone().sub(up.clone().multiplyScalar(center.dot(up) - tableHeight))
+        .sub(up.clone().multiplyScalar(1e-3 * size));
+    table.position.copy(centerOnTable);
+    scene.add(table);
+    const grid = new THREE.GridHelper(1.6 * size, 16, 0x59626b, 0x4a525a);
+    grid.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), up);
+    grid.position.copy(centerOnTable).add(up.clone().multiplyScalar(5e-4 * size));
+    scene.add(grid);
+
+    // ---- camera ----
+    const camera = new THREE.PerspectiveCamera(40, container.clientWidth / container.clientHeight,
+                                               1e-3 * size, 100 * size);
+    camera.up.copy(up);
+    const side = new THREE.Vector3(1, 0, 0);
+    if (Math.abs(side.dot(up)) > 0.9) side.set(0, 1, 0);
+    side.sub(up.clone().multiplyScalar(side.dot(up))).normalize();
+    const other = new THREE.Vector3().crossVectors(up, side);
+    const viewDir = side.clone().multiplyScalar(1).add(other.clone().multiplyScalar(-1.2))
+        .add(up.clone().multiplyScalar(0.9)).normalize();
+    const distance = 0.5 * size / Math.sin(0.5 * camera.fov * Math.PI / 180) * 1.05;
+    camera.position.copy(center).add(viewDir.multiplyScalar(distance));
+    sun.position.copy(camera.position).add(up.clone().multiplyScalar(size));
+    const controls = new THREE.OrbitControls(camera, renderer.domElement);
+    controls.target.copy(center);
+    controls.update();
+
+    // ---- contact markers and path line (rebuilt per step) ----
+    const markerRadius = 0.012 * size;
+    let overlay = new THREE.Group();
+    scene.add(overlay);
+
+    function contactGroup(contact) {
+      const group = new THREE.Group();
+      if (!contact || !contact.kind || contact.kind === 'none') return group;
+      const material = new THREE.MeshBasicMaterial({ color: COLORS.contact });
+      const sphere = new THREE.SphereBufferGeometry(markerRadius, 16, 12);
+      const points = contact.kind === 'grasp' ? contact.points : [contact.point];
+      points.forEach(function (p) {
+        const s = new THREE.Mesh(sphere, material);
+        s.position.fromArray(p);
+        group.add(s);
+      });
+      if (contact.kind === 'grasp') {
+        const line = new THREE.BufferGeometry().setFromPoints(
+            points.map(function (p) { return new THREE.Vector3().fromArray(p); }));
+        group.add(new THREE.Line(line, new THREE.LineBasicMaterial({ color: COLORS.contact })));
+      } else if (contact.kind === 'push') {
+        const dir = new THREE.Vector3().fromArray(contact.force).normalize();
+        const length = 0.15 * size;
+        const origin = new THREE.Vector3().fromArray(contact.point)
+            .sub(dir.clone().multiplyScalar(length + markerRadius));
+        group.add(new THREE.ArrowHelper(dir, origin, length, COLORS.contact, 0.3 * length,
+                                        0.15 * length));
+      }
+      return group;
+    }
+
+    // Path sampling: poses with cumulative arc length of the part's centroid (plus a rotation term).
+    function preparePath(step) {
+      const o = objects[step.part];
+      const poses = step.path.map(decompose);
+      const lengths = [0];
+      for (let i = 1; i < poses.length; ++i) {
+        const a = o.centroid.clone().applyQuaternion(poses[i - 1].q).add(poses[i - 1].p);
+        const b = o.centroid.clone().applyQuaternion(poses[i].q).add(poses[i].p);
+        const turn = 2 * Math.acos(Math.min(1, Math.abs(poses[i - 1].q.dot(poses[i].q))));
+        lengths.push(lengths[i - 1] + a.distanceTo(b) + 0.05 * size * turn + 1e-12);
+      }
+      return { poses: poses, lengths: lengths, total: lengths[lengths.length - 1] };
+    }
+    const prepared = plan.steps.map(preparePath);
+
+    function poseAt(k, t) {
+      const path = prepared[k];
+      if (path.poses.length === 1) return path.poses[0];
+      const s = Math.max(0, Math.min(1, t)) * path.total;
+      let i = 1;
+      while (i < path.lengths.length - 1 && path.lengths[i] < s) ++i;
+      const span = path.lengths[i] - path.lengths[i - 1];
+      const u = span > 0 ? (s - path.lengths[i - 1]) / span : 1;
+      const a = path.poses[i - 1], b = path.poses[i];
+      const q = new THREE.Quaternion();
+      THREE.Quaternion.slerp(a.q, b.q, q, u);
+      return { p: a.p.clone().lerp(b.p, u), q: q };
+    }
+
+    // ---- state ----
+    const stepCount = plan.steps.length;  // viewer steps: 0 = blueprint, k = plan step k - 1
+    let current = 0, progress = 1, playing = false;
+    const order = plan.sequence;
+
+    function place(id, pose, color, opacity) {
+      const o = objects[id];
+      o.mesh.position.copy(pose.p);
+      o.mesh.quaternion.copy(pose.q);
+      o.mesh.material.color.setHex(color);
+      o.mesh.material.opacity = opacity;
+      o.mesh.material.depthWrite = opacity >= 1;
+      o.mesh.visible = true;
+    }
+
+    function show(step, t) {
+      current = Math.max(0, Math.min(stepCount, step));
+      progress = Math.max(0, Math.min(1, t));
+      scene.remove(overlay);
+      overlay = new THREE.Group();
+      scene.add(overlay);
+      const label = function (id, text) { document.getElementById(id).textContent = text; };
+      if (current === 0) {
+        parts.forEach(function (p) { place(p.id, objects[p.id].assembled, COLORS.assembled, 1); });
+        label('step-label', 'blueprint (target)');
+        label('part-label', 'all ' + parts.length + ' parts');
+        ['static-label', 'contact-label', 'quality-label', 'path-label'].forEach(
+            function (id) { label(id, '–'); });
+      } else {
+        const k = current - 1;
+        const step = plan.steps[k];
+        order.forEach(function (id, index) {
+          if (index < k) place(id, objects[id].assembled, COLORS.assembled, 1);
+          else if (index > k) place(id, objects[id].resting, COLORS.waiting, 0.45);
+        });
+        const pose = poseAt(k, progress);
+        place(step.part, pose, COLORS.moving, 1);
+        const markers = contactGroup(step.contact);
+        markers.position.copy(pose.p);
+        markers.quaternion.copy(pose.q);
+        overlay.add(markers);
+        const o = objects[step.part];
+        const line = new THREE.BufferGeometry().setFromPoints(prepared[k].poses.map(function (x) {
+          return o.centroid.clone().applyQuaternion(x.q).add(x.p);
+        }));
+        overlay.add(new THREE.Line(line, new THREE.LineBasicMaterial({ color: COLORS.path })));
+        const c = step.contact || {};
+        label('step-label', current + ' of ' + stepCount);
+        label('part-label', step.part);
+        label('static-label', step.static.length ? step.static.join(', ') : 'nothing (base part)');
+        label('contact-label', c.kind === 'grasp' ? 'two-finger grasp'
+                               : c.kind === 'push' ? 'push point' : 'none');
+        label('quality-label', c.kind === 'grasp' ? 'ε = ' + fmt(c.quality)
+                               : c.kind === 'push' ? 'residual ' + fmt(c.residual) : '–');
+        label('path-label', step.path.length + ' poses, length ' + fmt(step.path_length) + ' ' +
+              (plan.units || ''));
+      }
+      slider.value = String(current);
+      document.getElementById('step-count').textContent = current + ' / ' + stepCount;
+      render();
+    }
+
+    function render() { renderer.render(scene, camera); }
+
+    // ---- controls ----
+    const slider = document.getElementById('step-slider');
+    slider.max = String(stepCount);
+    slider.addEventListener('input', function () { playing = false; updatePlay(); show(+slider.value, 1); });
+    document.getElementById('prev').addEventListener('click', function () {
+      playing = false; updatePlay(); show(current - 1, 1);
+    });
+    document.getElementById('next').addEventListener('click', function () {
+      playing = false; updatePlay(); show(current + 1, 1);
+    });
+    const playButton = document.getElementById('play');
+    function updatePlay() { playButton.textContent = playing ? 'pause' : 'play'; }
+    playButton.addEventListener('click', function () {
+      playing = !playing;
+      if (playing && current >= stepCount && progress >= 1) show(0, 1);
+      if (playing && current > 0 && progress >= 1 && current < stepCount) show(current + 1, 0);
+      updatePlay();
+    });
+    controls.addEventListener('change', render);
+    window.addEventListener('resize', function () {
+      camera.aspect = container.clientWidth / container.clientHeight;
+      camera.updateProjectionMatrix();
+      renderer.setSize(container.clientWidth, container.clientHeight);
+      render();
+    });
+
+    // Playback: each step takes 2.5 s, the blueprint 1 s.
+    let last = null;
+    function tick(time) {
+      if (playing && last !== null) {
+        const dt = (time - last) / 1000;
+        if (current === 0) {
+          show(1, 0);
+        } else {
+          const t = progress + dt / 2.5;
+          if (t >= 1) {
+            if (current < stepCount) show(current + 1, 0);
+            else { show(current, 1); playing = false; updatePlay(); }
+          } else {
+            show(current, t);
+          }
+        }
+      }
+      last = time;
+      requestAnimationFrame(tick);
+    }
+    requestAnimationFrame(tick);
+
+    // ---- start: ?step=K&t=T picks the first view (used for snapshots) ----
+    const query = new URLSearchParams(window.location.search);
+    const startStep = query.has('step') ? parseInt(query.get('step'), 10) : 0;
+    const startT = query.has('t') ? parseFloat(query.get('t')) : 1;
+    show(Number.isFinite(startStep) ? startStep : 0, Number.isFinite(startT) ? startT : 1);
+
+    // A small API for tests and scripts.
+    window.assembleViewer = {
+      stepCount: stepCount,
+      show: show,
+      state: function () {
+        const poses = {};
+        parts.forEach(function (p) {
+          const m = objects[p.id].mesh;
+          poses[p.id] = { position: m.position.toArray(), quaternion: m.quaternion.toArray() };
+        });
+        return { step: current, t: progress, poses: poses };
+      },
+    };
+    document.body.dataset.ready = '1';
+    document.title = 'assemble plan: ' + (plan.assembly.name || '') + ' (ready)';
+  }
+
+  try {
+    main();
+  } catch (e) {
+    fail('viewer error: ' + (e && e.stack ? e.stack : e));
+  }
+})();

@@ -134,9 +134,12 @@ struct Planned {
   std::unique_ptr<PhysicsRemovalOracle> oracle;
 };
 
-Planned Plan(const Assembly& assembly, bool all, bool physics = false) {
+// `table`: the assembly stands on a table (RemovalOptions::table). The known answers below that
+// let a part drop away downwards are for an assembly without one.
+Planned Plan(const Assembly& assembly, bool all, bool physics = false, bool table = true) {
   RemovalOptions options;
   options.use_physics = physics;
+  options.table = table;
   Planned planned;
   planned.oracle = std::make_unique<PhysicsRemovalOracle>(assembly, options);
   PlannerOptions planner;
@@ -271,7 +274,16 @@ TEST(DisassemblyTest, PegInBlindHoleLeavesUpwards) {
 TEST(DisassemblyTest, StackedPegsInATallHoleLowerPegNeverFirst) {
   const Assembly assembly = MakeAssembly(
       {{"cup", Cup(-20, 20)}, {"lower", Peg(-20, 0)}, {"upper", Peg(0, 20)}});
-  const Planned planned = Plan(assembly, /*all=*/true);
+  // On the table the cup cannot drop away: the upper peg must go first, then the lower one.
+  const Planned on_table = Plan(assembly, /*all=*/true);
+  ASSERT_EQ(on_table.result.status, PlanStatus::kSolved) << on_table.result.message;
+  EXPECT_EQ(Names(assembly, State(on_table.result, assembly, {"cup", "lower", "upper"}).feasible_next),
+            (std::set<std::string>{"upper"}));
+  EXPECT_EQ(Names(assembly, State(on_table.result, assembly, {"cup", "lower"}).feasible_next),
+            (std::set<std::string>{"lower"}));
+  EXPECT_EQ(on_table.result.num_sequences, 1);
+  ExpectPathsCollisionFree(assembly, *on_table.oracle, on_table.result);
+  const Planned planned = Plan(assembly, /*all=*/true, /*physics=*/false, /*table=*/false);
   ASSERT_EQ(planned.result.status, PlanStatus::kSolved) << planned.result.message;
   // The lower peg is held by the upper one and the floor; the cup can drop away from both pegs
   // (the hole's walls slide along them), the upper peg can leave upwards.
@@ -290,7 +302,7 @@ TEST(DisassemblyTest, PinLockedByACap) {
   const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
                                           {"pin", Peg(-10, 10)},
                                           {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
-  const Planned planned = Plan(assembly, /*all=*/true);
+  const Planned planned = Plan(assembly, /*all=*/true, /*physics=*/false, /*table=*/false);
   ASSERT_EQ(planned.result.status, PlanStatus::kSolved) << planned.result.message;
   // The pin cannot go first: the cap covers it and the hole holds it. The base can leave
   // downwards (away from both), the cap upwards or sideways.
@@ -331,11 +343,59 @@ TEST(DisassemblyTest, LShapedSlotNeedsThePush) {
   EXPECT_EQ(translations_only.result.status, PlanStatus::kNoSolution);
   const Planned planned = Plan(assembly, /*all=*/true, /*physics=*/true);
   ASSERT_EQ(planned.result.status, PlanStatus::kSolved) << planned.result.message;
+  // The channel could drop away downwards, but it stands on the table.
   EXPECT_EQ(Names(assembly, State(planned.result, assembly, {"channel", "slider"}).feasible_next),
-            (std::set<std::string>{"channel", "slider"}));
+            (std::set<std::string>{"slider"}));
   ASSERT_EQ(planned.result.removals.size(), 1u);
   EXPECT_EQ(planned.result.removals[0].method, RemovalMethod::kPhysics);
   ExpectPathsCollisionFree(assembly, *planned.oracle, planned.result);
+}
+
+// A block under a cover (a box open at the bottom), both standing on the table: the block can
+// only leave downwards. On the table only the cover can go first (1 sequence); without the table
+// the block can also drop out (2 sequences).
+TEST(DisassemblyTest, TheTableBlocksRemovalsDownwards) {
+  TriangleMesh cover = Box({-10, -10, 10}, {10, 10, 12});
+  cover.Append(Box({-10, -10, 0}, {-8, 10, 10}));
+  cover.Append(Box({8, -10, 0}, {10, 10, 10}));
+  cover.Append(Box({-8, -10, 0}, {8, -8, 10}));
+  cover.Append(Box({-8, 8, 0}, {8, 10, 10}));
+  const Assembly assembly =
+      MakeAssembly({{"cover", cover}, {"block", Box({-7.9, -7.9, 0}, {7.9, 7.9, 9.9})}});
+  const Planned on_table = Plan(assembly, /*all=*/true);
+  ASSERT_EQ(on_table.result.status, PlanStatus::kSolved) << on_table.result.message;
+  EXPECT_EQ(Names(assembly, State(on_table.result, assembly, {"cover", "block"}).feasible_next),
+            (std::set<std::string>{"cover"}));
+  EXPECT_EQ(on_table.result.num_sequences, 1);
+  for (const Removal& r : on_table.result.removals) EXPECT_GE(r.direction_W.z(), 0);
+  const Planned no_table = Plan(assembly, /*all=*/true, /*physics=*/false, /*table=*/false);
+  ASSERT_EQ(no_table.result.status, PlanStatus::kSolved) << no_table.result.message;
+  EXPECT_EQ(Names(assembly, State(no_table.result, assembly, {"cover", "block"}).feasible_next),
+            (std::set<std::string>{"cover", "block"}));
+  EXPECT_EQ(no_table.result.num_sequences, 2);
+}
+
+// Every removal the planner returns stays above the table.
+TEST(DisassemblyTest, RemovalsNeverGoBelowTheTable) {
+  const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
+                                          {"pin", Peg(-10, 10)},
+                                          {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
+  const Planned planned = Plan(assembly, /*all=*/true);
+  ASSERT_EQ(planned.result.status, PlanStatus::kSolved);
+  const double table = -15;  // the cup's floor
+  for (const StateInfo& state : planned.result.states) {
+    for (std::size_t p : state.removable) {
+      // Re-ask the oracle for the path of each removal that was accepted.
+      const Removal r = planned.oracle->TryRemove(p, state.parts & ~Bit(p));
+      ASSERT_TRUE(r.feasible);
+      for (const Eigen::Isometry3d& X : r.path_W) {
+        for (const Eigen::Vector3d& v : assembly.part(p).mesh.vertices) {
+          EXPECT_GE((X * v).z(), table - planned.oracle->penetration_tolerance() - 1e-9)
+              << assembly.part(p).id;
+        }
+      }
+    }
+  }
 }
 
 TEST(DisassemblyTest, SameAnswerForAnyThreadCountAndRepeatedRuns) {
@@ -368,7 +428,8 @@ TEST(DisassemblyTest, ExecutabilityCheckRejectsRemovals) {
   const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
                                           {"pin", Peg(-10, 10)},
                                           {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
-  const PhysicsRemovalOracle oracle(assembly, RemovalOptions{.use_physics = false});
+  // Without a table, so that the base can drop away.
+  const PhysicsRemovalOracle oracle(assembly, RemovalOptions{.use_physics = false, .table = false});
   PlannerOptions options;
   options.enumerate_all = true;
   const DisassemblyResult result =

@@ -13,6 +13,7 @@
 #include "assemble/common/log.h"
 #include "assemble/common/timer.h"
 #include "assemble/geometry/collision.h"
+#include "assemble/geometry/convex_hull.h"
 #include "assemble/geometry/penetration.h"
 #include "assemble/geometry/sampling.h"
 #include "assemble/physics/push_simulator.h"
@@ -74,7 +75,21 @@ struct PhysicsRemovalOracle::Model {
     double tolerance = 0;          // global tolerance, at least half this part's SDF voxel
     std::vector<Eigen::Vector3d> sweep_directions;
     std::vector<Eigen::Vector3d> push_axes;  // unit axes for forces and screw torques
+    std::vector<Eigen::Vector3d> hull;       // convex hull vertices (part frame), for the table
   };
+  bool has_table = false;
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  double table_height = 0;
+
+  // True when the part at X_WM reaches below the table by more than the tolerance.
+  bool BelowTable(std::size_t moving, const Eigen::Isometry3d& X_WM) const {
+    if (!has_table) return false;
+    const double floor = table_height - parts[moving].tolerance;
+    for (const Eigen::Vector3d& v : parts[moving].hull) {
+      if (up.dot(X_WM * v) < floor) return true;
+    }
+    return false;
+  }
   std::vector<PartData> parts;
   std::vector<std::vector<double>> initial_overlap;  // [a][b], symmetric
   mutable physics::ContactSampleCache sample_cache;  // the pushes' contact samples, per part
@@ -203,6 +218,7 @@ struct PhysicsRemovalOracle::Model {
     Baseline baseline;
     ProbePose(moving, X, others, &baseline);
     while (travelled <= max_travel) {
+      if (BelowTable(moving, X)) return removal;  // blocked in every state (no blocker part)
       const Probe probe = ProbePose(moving, X, others, &baseline);
       if (probe.excess > 0) {
         removal.blockers |= Bit(probe.worst);
@@ -249,8 +265,20 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
     pd.bounds_P = part.mesh.Bounds();
     pd.bounds_W = TransformedBox(pd.bounds_P, part.X_WP);
     pd.tolerance = std::max(m.tolerance, 0.5 * g.sdf().voxel_size());
+    pd.hull = geometry::ConvexHull(part.mesh.vertices).vertices;
+    if (pd.hull.empty()) pd.hull = part.mesh.vertices;
     g.collision_mesh();
   });
+  if (options.table) {
+    m.has_table = true;
+    m.up = assembly.up().normalized();
+    m.table_height = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      for (const Eigen::Vector3d& v : m.parts[i].hull) {
+        m.table_height = std::min(m.table_height, m.up.dot(assembly.part(i).X_WP * v));
+      }
+    }
+  }
   // Overlaps already present at the assembled pose are allowed (measured, per pair).
   m.initial_overlap.assign(n, std::vector<double>(n, 0.0));
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
@@ -461,7 +489,10 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
       failure.simulations += 1;
       failure.numerical_warnings += r.numerical_warnings;
       if (r.status == physics::PushStatus::kCancelled) failure.cancelled = true;
-      if (r.status == physics::PushStatus::kRemoved && !r.path_W.empty()) {
+      const bool below_table =
+          std::any_of(r.path_W.begin(), r.path_W.end(),
+                      [&](const Eigen::Isometry3d& X) { return m.BelowTable(part, X); });
+      if (r.status == physics::PushStatus::kRemoved && !r.path_W.empty() && !below_table) {
         Removal removal;
         removal.feasible = true;
         removal.method = RemovalMethod::kPhysics;

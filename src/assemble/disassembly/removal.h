@@ -79,6 +79,10 @@ struct RemovalOptions {
   DirectionSet directions = DirectionSet::kInertiaAxes;
   bool use_physics = true;
   int samples_per_part = 4096;
+  /// The assembly stands on a table: the plane through the blueprint's lowest point, normal to
+  /// up. A removal may not take the part below it by more than the penetration tolerance (its
+  /// reverse would have to come up through the table).
+  bool table = true;
 };
 
 /// The paper's removal test: a straight translation sweep along candidate directions first

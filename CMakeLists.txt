@@ -34,6 +34,9 @@ find_package(fcl 0.7 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(Qhull REQUIRED)
+# NLopt's C library config (cmake/nlopt) gives NLopt::nlopt; nlopt.hpp is header-only over it. Its
+# second config folder (cmake/nlopt_cxx) holds a file of the same name: do not point CMake there.
+find_package(NLopt REQUIRED)
 # Debian ships only Find modules for OpenVDB. Its folder also holds a FindTBB.cmake, so it is
 # appended after TBB was found through oneTBB's own config and removed again right after.
 set(_assemble_vdb_module_dir /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)

@@ -1,5 +1,8 @@
 # bench_load: load + derived-geometry timings and memory per real assembly, as a Markdown table.
+# bench_contact: the contact level per real assembly and part (pairs, ε, grasp / push / none, times).
 # bench_geometry: Google Benchmark micro-benchmarks on generated shapes.
+# bench_plan: the whole plan per real assembly (complete steps, time per level, memory, check).
+# bench_motion: the motion level per real assembly (motions found, RRT time per part, path lengths).
 cmake_path(ABSOLUTE_PATH ASSEMBLE_ASSEMBLIES_DIR NORMALIZE OUTPUT_VARIABLE _assemble_assemblies_dir)
 
 add_library(assemble_bench_util STATIC bench_util.cc)
@@ -18,11 +21,27 @@ target_compile_definitions(bench_load PRIVATE
   ASSEMBLE_ASSEMBLIES_DIR="${_assemble_assemblies_dir}"
   ASSEMBLE_BUILD_TYPE="$<CONFIG>")
 
+add_executable(bench_contact bench_contact.cc)
+target_link_libraries(bench_contact PRIVATE
+  assemble::io assemble::disassembly assemble::contact assemble_bench_util TBB::tbb assemble_build_flags)
+target_compile_definitions(bench_contact PRIVATE ASSEMBLE_ASSEMBLIES_DIR="${_assemble_assemblies_dir}")
+
+add_executable(bench_motion bench_motion.cc)
+target_link_libraries(bench_motion PRIVATE
+  assemble::io assemble::disassembly assemble::motion assemble_bench_util assemble_build_flags)
+target_compile_definitions(bench_motion PRIVATE ASSEMBLE_ASSEMBLIES_DIR="${_assemble_assemblies_dir}")
+set_target_properties(bench_motion PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
+add_executable(bench_plan bench_plan.cc)
+target_link_libraries(bench_plan PRIVATE assemble::io assemble::plan assemble_bench_util TBB::tbb
+  assemble_build_flags)
+target_compile_definitions(bench_plan PRIVATE ASSEMBLE_ASSEMBLIES_DIR="${_assemble_assemblies_dir}")
+
 add_executable(bench_geometry bench_geometry.cc)
 target_link_libraries(bench_geometry PRIVATE
   assemble::geometry benchmark::benchmark_main assemble_build_flags)
 
-set_target_properties(bench_load bench_disassembly bench_geometry PROPERTIES
+set_target_properties(bench_load bench_disassembly bench_contact bench_plan bench_geometry PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 
 if(ASSEMBLE_BUILD_TESTS)
@@ -30,6 +49,13 @@ if(ASSEMBLE_BUILD_TESTS)
   add_test(NAME bench_load_smoke COMMAND bench_load ${PROJECT_SOURCE_DIR}/examples/beam)
   add_test(NAME bench_disassembly_smoke COMMAND bench_disassembly --time-limit 60
            ${PROJECT_SOURCE_DIR}/examples/beam)
+  add_test(NAME bench_contact_smoke COMMAND bench_contact --time-limit 60
+           ${PROJECT_SOURCE_DIR}/examples/beam)
+  add_test(NAME bench_motion_smoke COMMAND bench_motion --time-limit 60
+           ${PROJECT_SOURCE_DIR}/examples/beam)
+  add_test(NAME bench_plan_smoke COMMAND bench_plan --time-limit 60
+           ${PROJECT_SOURCE_DIR}/examples/beam)
+  set_tests_properties(bench_motion_smoke bench_plan_smoke PROPERTIES LABELS bench)
   set_tests_properties(bench_geometry_smoke bench_load_smoke bench_disassembly_smoke
-                       PROPERTIES LABELS bench)
+                       bench_contact_smoke PROPERTIES LABELS bench)
 endif()

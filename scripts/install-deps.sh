@@ -10,8 +10,10 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfcl-dev libccd-dev               # collision and distance (BVH of OBBRSS)
   libassimp-dev libtinyobjloader-dev  # mesh readers
-  libqhull-dev                        # convex hulls
+  libqhull-dev                        # convex hulls, Ferrari–Canny wrench hulls
+  libnlopt-cxx-dev                    # SLSQP for push forces (pulls libnlopt-dev: NLopt::nlopt)
   libopenvdb-dev libboost-iostreams-dev  # signed distance fields (OpenVDB's Find module needs Boost.Iostreams)
+  libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev  # motion planning (OMPL_LIBRARIES names these Boost libraries)
   libjs-three                         # three.js r111, copied next to the plan viewer page
 )
 

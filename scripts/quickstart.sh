@@ -8,8 +8,11 @@ bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DASSEMBLE_WERROR="${ASSEMBLE_WERROR:-OFF}"
 cmake --build build -j"$(nproc)"
 echo
-echo "== assemble inspect examples/beam"
-./build/assemble inspect examples/beam --json build/examples/beam/inspect.json
+echo "== assemble plan examples/beam"
+./build/assemble plan examples/beam -o build/examples/beam-plan
 echo
-echo "Report written to build/examples/beam/inspect.json. Run the tests with:"
+echo "Plan written to build/examples/beam-plan/plan.json; open the viewer:"
+echo "  file://$(pwd)/build/examples/beam-plan/index.html"
+echo "Check it independently with:  ./build/assemble verify build/examples/beam-plan/plan.json"
+echo "Run the tests with:"
 echo "  ctest --test-dir build --output-on-failure -j$(nproc)"

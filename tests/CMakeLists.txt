@@ -39,12 +39,21 @@ assemble_add_test(disassembly_test SOURCES disassembly/planner_test.cc LABELS un
   DEPS assemble::disassembly)
 assemble_add_test(real_disassembly_test SOURCES disassembly/real_assemblies_disassembly_test.cc
   LABELS slow DEPS assemble::disassembly assemble::io)
+assemble_add_test(contact_test
+  SOURCES
+    contact/grasp_quality_test.cc
+    contact/gripper_test.cc
+    contact/grasp_test.cc
+    contact/push_test.cc
+    contact/contact_planner_test.cc
+    contact/contact_check_test.cc
+  LABELS unit DEPS assemble::contact assemble::disassembly TBB::tbb)
 
 # The plan writer and the viewer; plan_test leaves a viewer page in viewer_fixture for the
 # browser test (Debian chromium + npm playwright-core, see scripts/install-viewer-test-deps.sh;
 # skipped with a message when either is missing).
 set(ASSEMBLE_VIEWER_FIXTURE ${CMAKE_BINARY_DIR}/tests/viewer_fixture)
-add_executable(plan_test plan/plan_test.cc)
+add_executable(plan_test plan/plan_test.cc plan/verify_test.cc)
 target_link_libraries(plan_test PRIVATE assemble::plan assemble::io nlohmann_json::nlohmann_json
   assemble_test_util GTest::gtest_main)
 gtest_discover_tests(plan_test PROPERTIES LABELS unit
@@ -52,11 +61,30 @@ gtest_discover_tests(plan_test PROPERTIES LABELS unit
   FIXTURES_SETUP viewer_fixture DISCOVERY_TIMEOUT 60)
 set(ASSEMBLE_NODE_MODULES ${CMAKE_BINARY_DIR}/web/node_modules CACHE PATH
   "node_modules with playwright-core for the viewer's browser test")
+# `assemble plan` + `assemble verify` end to end; the bundled example's plan is left in
+# plan_fixture for the browser test too.
+set(ASSEMBLE_PLAN_FIXTURE ${CMAKE_BINARY_DIR}/tests/plan_fixture)
+add_executable(plan_cli_test cli/plan_cli_test.cc)
+target_link_libraries(plan_cli_test PRIVATE nlohmann_json::nlohmann_json assemble_test_util
+  GTest::gtest_main)
+add_dependencies(plan_cli_test assemble)
+gtest_discover_tests(plan_cli_test TEST_FILTER "PlanCliTest.*" PROPERTIES LABELS unit
+  ENVIRONMENT "ASSEMBLE_PLAN_FIXTURE=${ASSEMBLE_PLAN_FIXTURE}" FIXTURES_SETUP plan_fixture
+  DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(plan_cli_test TEST_FILTER "Shared/RealPlanTest.*" PROPERTIES LABELS slow
+  DISCOVERY_TIMEOUT 60)
 find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE)
-  add_test(NAME viewer_browser_test
-    COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer_browser_test.js
-            ${ASSEMBLE_VIEWER_FIXTURE})
-  set_tests_properties(viewer_browser_test PROPERTIES LABELS unit SKIP_RETURN_CODE 77
-    ENVIRONMENT "NODE_PATH=${ASSEMBLE_NODE_MODULES}" FIXTURES_REQUIRED viewer_fixture TIMEOUT 120)
+  foreach(fixture viewer plan)
+    add_test(NAME viewer_browser_${fixture}
+      COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/viewer/viewer_browser_test.js
+              ${CMAKE_BINARY_DIR}/tests/${fixture}_fixture)
+    set_tests_properties(viewer_browser_${fixture} PROPERTIES LABELS unit SKIP_RETURN_CODE 77
+      ENVIRONMENT "NODE_PATH=${ASSEMBLE_NODE_MODULES}" FIXTURES_REQUIRED ${fixture}_fixture
+      TIMEOUT 120)
+  endforeach()
 endif()
+assemble_add_test(motion_test SOURCES motion/resting_test.cc motion/planner_test.cc LABELS unit
+  DEPS assemble::motion)
+assemble_add_test(real_motion_test SOURCES motion/real_assemblies_motion_test.cc LABELS slow
+  DEPS assemble::motion assemble::disassembly assemble::io)

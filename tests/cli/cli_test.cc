@@ -108,6 +108,39 @@ TEST(CliTest, DisassembleExitsOneWhenNoSequenceExists) {
                  "no such file or folder");
 }
 
+TEST(CliTest, DisassembleWithContactsReportsAContactPerRemoval) {
+  TempDir dir;
+  const std::string beam = (testing::SourceDir() / "examples" / "beam").string();
+  const CommandResult r = RunCommand(Assemble("disassemble --contacts --mu 0.3 " + beam + " --json " +
+                                              (dir / "d.json").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("removals rejected by the contact check (mu 0.3"), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadFile(dir / "d.json"));
+  ASSERT_EQ(j["removals"].size(), 4u);
+  for (const auto& removal : j["removals"]) {
+    const std::string kind = removal["contact"]["kind"];
+    EXPECT_TRUE(kind == "grasp" || kind == "push") << removal["contact"].dump();
+    if (kind == "grasp") {
+      EXPECT_EQ(removal["contact"]["points"].size(), 2u);
+      EXPECT_GT(removal["contact"]["quality"].get<double>(), 0);
+    }
+  }
+  EXPECT_GE(j["stats"]["exec_rejections"].get<int>(), 0);
+  // A gripper file, and its errors.
+  // Nothing fits a 0.05 opening (the beam's thinnest part is 1.15 thick): pushes only, or no
+  // sequence; either way the planner ran with the file's gripper.
+  testing::WriteFile(dir / "g.json", R"({"max_opening": 0.05, "min_opening": 0.01})");
+  const CommandResult tiny = RunCommand(Assemble("disassemble --contacts --gripper " +
+                                                 (dir / "g.json").string() + " " + beam));
+  EXPECT_TRUE(tiny.exit_code == 0 || tiny.exit_code == 1) << tiny.out << tiny.err;
+  EXPECT_NE(tiny.out.find("0 grasps"), std::string::npos) << tiny.out;
+  testing::WriteFile(dir / "bad.json", R"({"max_opening": "wide"})");
+  ExpectBadInput(RunCommand(Assemble("disassemble --contacts --gripper " + (dir / "bad.json").string() +
+                                     " " + beam)),
+                 "field 'max_opening'");
+  EXPECT_EQ(RunCommand(Assemble("disassemble --mu 0.3 " + beam)).exit_code, 2);  // needs --contacts
+}
+
 TEST(CliTest, UsageErrorsExitTwo) {
   EXPECT_EQ(RunCommand(Assemble("")).exit_code, 2);
   EXPECT_EQ(RunCommand(Assemble("frobnicate")).exit_code, 2);

@@ -12,54 +12,11 @@
 #include "assemble/geometry/primitives.h"
 #include "assemble/io/mesh_reader.h"
 #include "assemble/plan/viewer.h"
+#include "tests/plan/plan_fixture.h"
 #include "tests/test_util.h"
 
 namespace assemble::plan {
 namespace {
-
-Eigen::Isometry3d At(double x, double y, double z) {
-  return Eigen::Isometry3d(Eigen::Translation3d(x, y, z));
-}
-
-// A 40 mm base plate and a block that sits on it; the block rests beside the plate first.
-struct Fixture {
-  explicit Fixture(geometry::Assembly a) : assembly(std::move(a)) { plan.assembly = &assembly; }
-  geometry::Assembly assembly;
-  Plan plan;
-};
-
-std::unique_ptr<Fixture> MakeFixture() {
-  std::vector<geometry::Part> parts(2);
-  parts[0].id = "plate";
-  parts[0].mesh = geometry::MakeBox({40, 40, 4});
-  parts[0].X_WP = At(0, 0, 2);
-  parts[1].id = "block \"A\"";  // an id that needs escaping and a safe file name
-  parts[1].mesh = geometry::MakeBox({10, 10, 10});
-  parts[1].X_WP = At(0, 0, 9);
-  auto f = std::make_unique<Fixture>(
-      geometry::Assembly("demo", std::move(parts), geometry::Units::kMillimeter, {0, 0, 1}));
-  Plan& plan = f->plan;
-  plan.X_WP_rest = {At(0, 0, 2), At(40, 0, 5)};
-  plan.sequence = {0, 1};
-  PlanStep base;
-  base.part = 0;
-  base.path = {At(0, 0, 2), At(0, 0, 2)};
-  PlanStep block;
-  block.part = 1;
-  block.statics = {0};
-  for (int i = 0; i <= 10; ++i) {
-    const double t = i / 10.0;
-    block.path.push_back(At(40 * (1 - t), 0, 5 + 20 * std::sin(M_PI * t) + 4 * t));
-  }
-  block.insertion_start = 8;
-  block.contact.kind = PlanContact::Kind::kGrasp;
-  block.contact.points_P = {{0, -5, 0}, {0, 5, 0}};
-  block.contact.normals_P = {{0, -1, 0}, {0, 1, 0}};
-  block.contact.quality = 0.12;
-  block.path_length = PathLength(f->assembly.part(1), block.path);
-  plan.steps = {base, block};
-  return f;
-}
 
 std::string Slurp(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -69,8 +26,8 @@ std::string Slurp(const std::filesystem::path& path) {
 }
 
 TEST(PlanTest, WritesPlanJsonAndMeshesThatReadBack) {
-  const auto f = MakeFixture();
-  const testing::TempDir dir;
+  const auto f = testing::MakeFixture();
+  const assemble::testing::TempDir dir;
   const std::filesystem::path json_path = WritePlan(f->plan, dir.path() / "out");
   const nlohmann::json j = nlohmann::json::parse(Slurp(json_path));
   EXPECT_EQ(j["format"], "assemble-plan/1");
@@ -96,10 +53,10 @@ TEST(PlanTest, WritesPlanJsonAndMeshesThatReadBack) {
 }
 
 TEST(PlanTest, WritesAViewerThatCarriesThePlanAndTheMeshes) {
-  const auto f = MakeFixture();
+  const auto f = testing::MakeFixture();
   // ASSEMBLE_VIEWER_FIXTURE: where to leave the page for the browser test (viewer_browser_test).
   const char* fixture = std::getenv("ASSEMBLE_VIEWER_FIXTURE");
-  const testing::TempDir dir;
+  const assemble::testing::TempDir dir;
   const std::filesystem::path out =
       fixture != nullptr ? std::filesystem::path(fixture) : dir.path() / "viewer";
   const std::filesystem::path index = WriteViewer(f->plan, out);

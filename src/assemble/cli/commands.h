@@ -19,5 +19,7 @@ using Runner = std::function<int()>;
 
 Runner AddInspectCommand(CLI::App& app);
 Runner AddDisassembleCommand(CLI::App& app);
+Runner AddPlanCommand(CLI::App& app);
+Runner AddVerifyCommand(CLI::App& app);
 
 }  // namespace assemble::cli

@@ -9,6 +9,8 @@
 #include "assemble/cli/load_options.h"
 #include "assemble/common/interrupt.h"
 #include "assemble/common/timer.h"
+#include "assemble/contact/contact_planner.h"
+#include "assemble/disassembly/contact_check.h"
 #include "assemble/disassembly/planner.h"
 #include "assemble/io/assembly_loader.h"
 #include "assemble/io/atomic_file.h"
@@ -30,11 +32,33 @@ std::vector<std::string> Ids(const geometry::Assembly& assembly, disassembly::Pa
   return Ids(assembly, disassembly::Members(set));
 }
 
+// --contacts: one contact per removal, in the plan format's shape (part-frame points and
+// normals, docs/formats.md).
+json ContactToJson(const contact::ContactResult& c) {
+  json j = {{"kind", contact::ToString(c.status)}};
+  if (c.status == contact::ContactStatus::kGrasp) {
+    j["points"] = {io::internal::ToJson(c.points_P[0]), io::internal::ToJson(c.points_P[1])};
+    j["normals"] = {io::internal::ToJson(c.normals_P[0]), io::internal::ToJson(c.normals_P[1])};
+    j["quality"] = c.quality;
+    j["gripper_pose"] = io::internal::PoseToJson(c.X_PG);
+  } else if (c.status == contact::ContactStatus::kPush) {
+    j["point"] = io::internal::ToJson(c.points_P[0]);
+    j["normal"] = io::internal::ToJson(c.normals_P[0]);
+    j["force"] = io::internal::ToJson(c.force_P);
+    j["residual"] = c.quality;
+  } else {
+    j["reason"] = c.reason;
+  }
+  return j;
+}
+
 }  // namespace
 
-/// The disassembly result as JSON, format "assemble-disassembly/1" (docs/formats.md).
+/// The disassembly result as JSON, format "assemble-disassembly/1" (docs/formats.md). `contacts`
+/// (from --contacts): one per removal, or empty.
 std::string DisassemblyToJson(const io::LoadedAssembly& loaded, const DisassemblyResult& result,
-                              bool world_axes, std::uint64_t seed) {
+                              bool world_axes, std::uint64_t seed,
+                              const std::vector<contact::ContactResult>& contacts = {}) {
   const geometry::Assembly& assembly = loaded.assembly;
   json j;
   j["format"] = "assemble-disassembly/1";
@@ -60,6 +84,7 @@ std::string DisassemblyToJson(const io::LoadedAssembly& loaded, const Disassembl
                              {"method", disassembly::ToString(r.method)},
                              {"direction", io::internal::ToJson(r.direction_W)},
                              {"path", path}});
+    if (k < contacts.size()) j["removals"].back()["contact"] = ContactToJson(contacts[k]);
   }
   if (!result.states.empty()) {
     json states = json::array();
@@ -99,6 +124,9 @@ Runner AddDisassembleCommand(CLI::App& app) {
     std::uint64_t seed = 1;
     double time_limit = 120;
     std::size_t max_states = 200000;
+    bool contacts = false;
+    double mu = 0.2;
+    std::string gripper_path;
     LoadArgs load;
   };
   auto args = std::make_shared<Args>();
@@ -116,8 +144,18 @@ Runner AddDisassembleCommand(CLI::App& app) {
   cmd->add_flag("--world-axes", args->world_axes,
                 "Baseline: push along world axes only, as Assemble-Them-All does");
   cmd->add_flag("--no-physics", args->no_physics, "Straight translations only (no simulation)");
+  // The contact level as the executability check (issue 4).
+  CLI::Option* contacts_flag = cmd->add_flag(
+      "--contacts", args->contacts,
+      "Accept a removal only if a grasp or a push can carry the part along it (contact level)");
+  CLI::Option* mu_option =
+      cmd->add_option("--mu", args->mu, "With --contacts: friction coefficient (default 0.2)")
+          ->needs(contacts_flag);
+  cmd->add_option("--gripper", args->gripper_path,
+                  "With --contacts: gripper description (JSON, fields in docs/formats.md)")
+      ->needs(contacts_flag);
   AddLoadOptions(cmd, &args->load);
-  return [args]() {
+  return [args, mu_option]() {
     const io::LoadedAssembly loaded = io::LoadAssembly(args->assembly, ToLoadOptions(args->load));
     const geometry::Assembly& assembly = loaded.assembly;
     if (assembly.num_parts() > disassembly::kMaxParts) {
@@ -139,8 +177,25 @@ Runner AddDisassembleCommand(CLI::App& app) {
     options.time_limit_s = args->time_limit;
     options.max_states = args->max_states;
     options.show_progress = true;
-    const disassembly::AlwaysExecutable exec;
+    const disassembly::AlwaysExecutable always;
+    std::unique_ptr<disassembly::ContactExecutabilityCheck> contact_check;
+    if (args->contacts) {
+      contact::ContactOptions contact_options;
+      contact_options.seed = args->seed;
+      if (!args->gripper_path.empty()) contact_options.gripper = contact::LoadGripperFile(args->gripper_path);
+      if (mu_option->count() > 0) contact_options.gripper.mu = args->mu;
+      contact_check = std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, contact_options);
+    }
+    const disassembly::ExecutabilityCheck& exec =
+        contact_check ? static_cast<const disassembly::ExecutabilityCheck&>(*contact_check) : always;
     const DisassemblyResult result = disassembly::PlanDisassembly(assembly, oracle, exec, options);
+    std::vector<contact::ContactResult> contacts;  // --contacts: the contact of every removal
+    if (contact_check) {
+      for (std::size_t k = 0; k < result.removals.size(); ++k) {
+        contacts.push_back(contact_check->FindContact(result.removal_order[k], result.removal_statics[k],
+                                                      result.removals[k]));
+      }
+    }
 
     std::printf("assembly   %s, %zu parts, units %s\n", assembly.name().c_str(), assembly.num_parts(),
                 geometry::ToString(assembly.units()));
@@ -159,6 +214,20 @@ Runner AddDisassembleCommand(CLI::App& app) {
       }
       std::printf("%-24s %s\n", assembly.part(result.removal_order.back()).id.c_str(), "base (stays)");
     }
+    if (!contacts.empty()) {
+      std::printf("\n%-24s %-8s %12s  %s\n", "removed part", "contact", "quality", "points (part frame)");
+      for (std::size_t k = 0; k < contacts.size(); ++k) {
+        const contact::ContactResult& c = contacts[k];
+        std::string points;
+        for (const Eigen::Vector3d& p : c.points_P) {
+          points += fmt::format("{}({:.4g}, {:.4g}, {:.4g})", points.empty() ? "" : " ", p.x(), p.y(), p.z());
+        }
+        std::printf("%-24s %-8s %12s  %s\n", assembly.part(result.removal_order[k]).id.c_str(),
+                    contact::ToString(c.status),
+                    c.status == contact::ContactStatus::kNone ? "-" : fmt::format("{:.4g}", c.quality).c_str(),
+                    c.status == contact::ContactStatus::kNone ? c.reason.c_str() : points.c_str());
+      }
+    }
     if (args->all && result.status == disassembly::PlanStatus::kSolved) {
       std::printf("\nfeasible sequences  %.17g over %zu states\n", result.num_sequences, result.states.size());
     }
@@ -169,10 +238,16 @@ Runner AddDisassembleCommand(CLI::App& app) {
                 st.removal_queries, st.oracle_calls, st.translation_sweeps, st.simulations,
                 st.cache_hits_success + st.cache_hits_failure, st.cache_hits_success,
                 st.cache_hits_failure);
+    if (contact_check) {
+      std::printf("contacts   %zu removals rejected by the contact check (mu %.3g; %zu grasps, %zu "
+                  "pushes accepted)\n",
+                  st.exec_rejections, contact_check->planner().gripper().mu, contact_check->grasps(),
+                  contact_check->pushes());
+    }
     if (st.numerical_warnings > 0) std::printf("warnings   %zu numerical (simulations stopped)\n", st.numerical_warnings);
     if (!args->json_path.empty()) {
       io::WriteFileAtomically(args->json_path,
-                              DisassemblyToJson(loaded, result, args->world_axes, args->seed));
+                              DisassemblyToJson(loaded, result, args->world_axes, args->seed, contacts));
     }
     if (result.status == disassembly::PlanStatus::kSolved) return kExitOk;
     std::fflush(stdout);

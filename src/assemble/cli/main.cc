@@ -25,6 +25,8 @@ int main(int argc, char** argv) {
   const auto add = [&](cli::Runner runner) { runners[app.get_subcommands({}).back()] = runner; };
   add(cli::AddInspectCommand(app));
   add(cli::AddDisassembleCommand(app));
+  add(cli::AddPlanCommand(app));
+  add(cli::AddVerifyCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -37,6 +37,13 @@ namespace internal {
     }                                                                                 \
   } while (false)
 
+/// Throws InputError (bad input: the CLI prints it as one `error:` line, exit 2) unless
+/// `condition` holds; the message is fmt::format(...) and should name the file.
+#define ASSEMBLE_INPUT_UNLESS(condition, ...)                                 \
+  do {                                                                        \
+    if (!(condition)) throw ::assemble::InputError(fmt::format(__VA_ARGS__)); \
+  } while (false)
+
 /// Throws PreconditionError with a formatted message when `condition` is false.
 #define ASSEMBLE_THROW_UNLESS(condition, ...)                                     \
   do {                                                                            \

@@ -57,12 +57,13 @@ CollisionResult Collide(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
                         const CollisionRequest& request) {
   CollisionResult result;
   if (a.num_faces() == 0 || b.num_faces() == 0) return result;
-  const fcl::CollisionObjectd object_a(a.impl().bvh, ToFcl(X_WA));
-  const fcl::CollisionObjectd object_b(b.impl().bvh, ToFcl(X_WB));
   fcl::CollisionRequestd fcl_request(request.compute_contacts ? std::max<std::size_t>(request.max_contacts, 1) : 1,
                                      request.compute_contacts);
   fcl::CollisionResultd fcl_result;
-  fcl::collide(&object_a, &object_b, fcl_request, fcl_result);
+  // The geometry-and-transform overload: a CollisionObject would recompute each model's local
+  // AABB over all its vertices on construction, O(vertices) per query.
+  fcl::collide(a.impl().bvh.get(), ToFcl(X_WA), b.impl().bvh.get(), ToFcl(X_WB), fcl_request,
+               fcl_result);
   result.collides = fcl_result.isCollision();
   if (request.compute_contacts) {
     for (std::size_t i = 0; i < fcl_result.numContacts(); ++i) {

@@ -12,7 +12,7 @@ add_custom_command(
   DEPENDS viewer/index.html viewer/viewer.js embed_viewer.cmake
   COMMENT "Embedding the plan viewer")
 assemble_add_module(plan
-  SOURCES plan.cc viewer.cc ${viewer_assets_cc}
-  PUBLIC_DEPS assemble::geometry
-  PRIVATE_DEPS assemble::io nlohmann_json::nlohmann_json)
+  SOURCES pipeline.cc plan.cc verify.cc viewer.cc ${viewer_assets_cc}
+  PUBLIC_DEPS assemble::geometry assemble::contact assemble::disassembly assemble::motion
+  PRIVATE_DEPS assemble::io nlohmann_json::nlohmann_json TBB::tbb)
 target_compile_definitions(assemble_plan PRIVATE ASSEMBLE_THREE_JS_DIR="${ASSEMBLE_THREE_JS_DIR}")

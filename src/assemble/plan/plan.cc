@@ -81,6 +81,24 @@ json ContactJson(const PlanContact& c) {
   return j;
 }
 
+json GripperJson(const contact::Gripper& g) {
+  return {{"max_opening", g.max_opening},
+          {"min_opening", g.min_opening},
+          {"pad_width", g.pad_width},
+          {"pad_height", g.pad_height},
+          {"finger_thickness", g.finger_thickness},
+          {"finger_length", g.finger_length},
+          {"palm_thickness", g.palm_thickness},
+          {"standoff", g.standoff},
+          {"contact_patch_radius", g.contact_patch_radius},
+          {"pusher_radius", g.pusher_radius},
+          {"pusher_length", g.pusher_length},
+          {"approach_directions", g.approach_directions},
+          {"prefer_from_above", g.prefer_from_above},
+          {"mu", g.mu},
+          {"cone_edges", g.cone_edges}};
+}
+
 }  // namespace
 
 std::string PlanToJson(const Plan& plan) {
@@ -118,6 +136,7 @@ std::string PlanToJson(const Plan& plan) {
     s["contact"] = ContactJson(step.contact);
     j["steps"].push_back(std::move(s));
   }
+  if (plan.gripper) j["gripper"] = GripperJson(*plan.gripper);
   j["stats"] = {{"seed", plan.seed},
                 {"time_ms",
                  {{"sequence", plan.times.sequence_ms},

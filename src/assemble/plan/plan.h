@@ -6,6 +6,9 @@
 
 #include <Eigen/Geometry>
 
+#include <optional>
+
+#include "assemble/contact/gripper.h"
 #include "assemble/geometry/assembly.h"
 
 /// The multi-level plan (`assemble-plan/1`, ../shared/ARCHITECTURE.md and docs/formats.md): the
@@ -53,6 +56,9 @@ struct Plan {
   std::uint64_t seed = 1;
   PlanTimes times;
   double table_height = 0;  ///< along up
+  /// The gripper the contacts were chosen for (written as "gripper", so that a checker can
+  /// rebuild the fingers).
+  std::optional<contact::Gripper> gripper;
 };
 
 /// Length of the path travelled by the part's bounding-box centre.

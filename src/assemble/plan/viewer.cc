@@ -22,7 +22,7 @@ namespace {
 
 std::string ReadText(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  ASSEMBLE_THROW_UNLESS(in.good(), "{}: cannot read", path.string());
+  ASSEMBLE_INPUT_UNLESS(in.good(), "{}: cannot read", path.string());
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
@@ -105,7 +105,7 @@ std::vector<std::filesystem::path> WriteSnapshots(const std::filesystem::path& i
                                                   std::size_t steps,
                                                   const std::filesystem::path& outdir,
                                                   const SnapshotOptions& options) {
-  ASSEMBLE_THROW_UNLESS(std::filesystem::exists(options.chromium),
+  ASSEMBLE_INPUT_UNLESS(std::filesystem::exists(options.chromium),
                         "{}: Chromium not found (needed for --snapshots; install Debian's "
                         "chromium)",
                         options.chromium.string());
@@ -113,7 +113,7 @@ std::vector<std::filesystem::path> WriteSnapshots(const std::filesystem::path& i
   std::vector<std::filesystem::path> written;
   for (std::size_t k = 0; k <= steps; ++k) {
     const std::filesystem::path png = outdir / fmt::format("step_{:02d}.png", k);
-    const std::filesystem::path partial = outdir / fmt::format(".step_{:02d}.png.partial", k);
+    const std::filesystem::path partial = outdir / fmt::format(".step_{:02d}.partial.png", k);
     // Headless Chromium with SwiftShader WebGL (the flags that worked offline in
     // ../shared/DEPENDENCIES.md); its own output goes to a log beside the images.
     const std::string command = fmt::format(

@@ -1,0 +1,108 @@
+// bench_plan: the whole multi-level plan (`assemble plan` without writing files) on real
+// assemblies, as a Markdown table: parts, how many steps are complete (a motion and a contact),
+// time per level and in all, peak memory, and whether the independent check passes.
+//
+//   bench_plan [--time-limit S] [FOLDER...]   default: every assembly under ASSEMBLE_ASSEMBLIES_DIR
+//   bench_plan --row FOLDER S                 one row, in this process
+//
+// Each row runs in a fresh child process so that its peak RSS is its own.
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <tbb/task_arena.h>
+#include <unistd.h>
+
+#include "assemble/common/timer.h"
+#include "assemble/io/assembly_loader.h"
+#include "assemble/plan/pipeline.h"
+#include "assemble/plan/plan.h"
+#include "assemble/plan/verify.h"
+#include "bench/bench_util.h"
+
+namespace assemble::bench {
+namespace {
+
+namespace fs = std::filesystem;
+
+int MeasureRow(const fs::path& folder, double time_limit) {
+  try {
+    const Stopwatch load_clock;
+    const io::LoadedAssembly loaded = io::LoadAssembly(folder);
+    const double load_ms = load_clock.ElapsedMs();
+    disassembly::PlannerOptions planner;
+    planner.time_limit_s = time_limit;
+    plan::PipelineOptions options;
+    plan::PhysicsSequencer sequencer(disassembly::RemovalOptions{}, planner, options.contact);
+    const plan::PipelineResult result = plan::RunPipeline(loaded.assembly, sequencer, options);
+    const plan::Plan& p = result.plan;
+    std::size_t complete = 0;
+    for (const plan::StepReport& s : result.steps) {
+      complete += s.motion_status == motion::MotionStatus::kSolved &&
+                  s.contact_status != contact::ContactStatus::kNone;
+    }
+    std::string verified = "-";
+    if (result.status != plan::PipelineResult::Status::kNoSequence) {
+      const fs::path dir = fs::temp_directory_path() / fmt::format("bench_plan_{}", ::getpid());
+      const plan::VerifyReport report = plan::VerifyPlan(plan::WritePlan(p, dir));
+      verified = report.ok() ? "ok" : fmt::format("{} violations", report.violations.size());
+      fs::remove_all(dir);
+    }
+    const char* status = result.status == plan::PipelineResult::Status::kComplete ? "complete"
+                         : result.status == plan::PipelineResult::Status::kIncomplete
+                             ? "incomplete"
+                             : "no sequence";
+    std::printf("| %s | %zu | %s | %zu / %zu | %.0f | %.0f | %.0f | %.0f | %.0f | %s | %.0f |\n",
+                Label(folder).c_str(), loaded.assembly.num_parts(), status, complete,
+                loaded.assembly.num_parts(), load_ms, p.times.sequence_ms, p.times.motion_ms,
+                p.times.contact_ms, load_ms + p.times.total_ms, verified.c_str(), PeakRssMb());
+    return result.status == plan::PipelineResult::Status::kComplete ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::printf("| %s | failed: %s |\n", Label(folder).c_str(), e.what());
+    return 3;
+  }
+}
+
+int Main(int argc, char** argv) {
+  double time_limit = 120;
+  std::vector<fs::path> folders;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--row" && i + 2 < argc) {
+      return MeasureRow(argv[i + 1], std::stod(argv[i + 2]));
+    } else if (arg == "--time-limit" && i + 1 < argc) {
+      time_limit = std::stod(argv[++i]);
+    } else if (arg.starts_with("-")) {
+      std::printf("usage: %s [--time-limit SECONDS] [ASSEMBLY_FOLDER...]\n", argv[0]);
+      return arg == "--help" || arg == "-h" ? 0 : 2;
+    } else {
+      folders.emplace_back(arg);
+    }
+  }
+  if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
+  std::printf("## bench_plan\n\n");
+  std::printf("machine: %s, %d usable CPUs (TBB concurrency %d)\n\n", CpuModel().c_str(),
+              UsableCpus(), tbb::this_task_arena::max_concurrency());
+  std::printf(
+      "target: total under 1.5 s median. total = load + sequence (setup included) + motion + "
+      "contact; complete = steps with a motion and a contact; check = assemble verify on the "
+      "written plan. Sequence time limit %.0f s.\n\n",
+      time_limit);
+  std::printf(
+      "| assembly | parts | plan | complete steps | load ms | sequence ms | motion ms | contact ms "
+      "| total ms | check | peak RSS MB |\n|---|--:|---|--:|--:|--:|--:|--:|--:|---|--:|\n");
+  int result = 0;
+  for (const fs::path& folder : folders) {
+    const int status =
+        RunSelfInChild({"--row", folder.string(), fmt::format("{}", time_limit)}, Label(folder));
+    if (status > 1) result = status;
+  }
+  return result;
+}
+
+}  // namespace
+}  // namespace assemble::bench
+
+int main(int argc, char** argv) { return assemble::bench::Main(argc, argv); }

@@ -1,0 +1,489 @@
+#include "assemble/contact/contact_planner.h"
+
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "assemble/common/error.h"
+#include "assemble/common/timer.h"
+#include "assemble/contact/push.h"
+#include "assemble/geometry/collision.h"
+#include "assemble/geometry/convex_hull.h"
+#include "assemble/geometry/primitives.h"
+#include "assemble/geometry/sampling.h"
+
+namespace assemble::contact {
+
+const char* ToString(ContactStatus status) {
+  switch (status) {
+    case ContactStatus::kGrasp:
+      return "grasp";
+    case ContactStatus::kPush:
+      return "push";
+    case ContactStatus::kNone:
+      return "none";
+  }
+  return "none";
+}
+
+namespace {
+
+constexpr std::uint8_t kUnknown = 0;
+constexpr std::uint8_t kClear = 1;
+constexpr std::uint8_t kOverlaps = 2;
+
+// Why a tool (gripper or pusher) rigidly attached to the part fails along a motion.
+enum class Verdict : std::uint8_t { kFeasible, kHitsPart, kHitsTable, kHitsStart, kHitsMotion };
+
+Eigen::AlignedBox3d TransformedBox(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& X) {
+  Eigen::AlignedBox3d world;
+  for (int corner = 0; corner < 8; ++corner) {
+    world.extend(X * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(corner)));
+  }
+  return world;
+}
+
+// The motion-dependent part of a query, prepared once per Plan.
+struct MotionContext {
+  std::vector<Eigen::Isometry3d> poses;  // densified, X_WP
+  std::vector<Obstacle> obstacles;
+  std::vector<Eigen::AlignedBox3d> obstacle_boxes_W;
+  std::optional<double> table_height;
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+};
+
+// One solid of a tool (gripper or pusher), rigidly attached to the part: a shape in its own
+// frame (its mesh for the table test, its collision mesh) at X_PS.
+struct Solid {
+  const geometry::TriangleMesh* shape = nullptr;
+  const geometry::CollisionMesh* mesh = nullptr;
+  Eigen::Isometry3d X_PS = Eigen::Isometry3d::Identity();
+};
+
+geometry::CollisionRequest NoContacts() {
+  geometry::CollisionRequest request;
+  request.compute_contacts = false;
+  return request;
+}
+
+bool HitsPart(const std::vector<Solid>& tool, const geometry::PartGeometry& part) {
+  return std::any_of(tool.begin(), tool.end(), [&](const Solid& solid) {
+    return geometry::Collide(*solid.mesh, solid.X_PS, part.collision_mesh(),
+                             Eigen::Isometry3d::Identity(), NoContacts())
+        .collides;
+  });
+}
+
+// A tool below the table at any pose of the motion: exact for convex solids against a
+// half-space (some vertex is below).
+bool HitsTable(const std::vector<Solid>& tool, const MotionContext& motion) {
+  if (!motion.table_height) return false;
+  for (const Eigen::Isometry3d& X_WP : motion.poses) {
+    for (const Solid& solid : tool) {
+      const Eigen::Isometry3d X_WS = X_WP * solid.X_PS;
+      for (const Eigen::Vector3d& v : solid.shape->vertices) {
+        if (motion.up.dot(X_WS * v) < *motion.table_height) return true;
+      }
+    }
+  }
+  return false;
+}
+
+// A tool crossing a static part's surface at one of the poses [begin, end) of the motion (FCL,
+// after a box test). A solid entirely inside a static part without crossing its surface would
+// need the grasped part to be that deep inside it too, which valid assemblies exclude, so no
+// containment test is made.
+bool HitsObstacle(const std::vector<Solid>& tool, const MotionContext& motion, std::size_t begin,
+                  std::size_t end) {
+  const geometry::CollisionRequest request = NoContacts();
+  for (std::size_t k = begin; k < end; ++k) {
+    for (const Solid& solid : tool) {
+      const Eigen::Isometry3d X_WS = motion.poses[k] * solid.X_PS;
+      const Eigen::AlignedBox3d box_W = TransformedBox(solid.shape->Bounds(), X_WS);
+      for (std::size_t j = 0; j < motion.obstacles.size(); ++j) {
+        if (!box_W.intersects(motion.obstacle_boxes_W[j])) continue;
+        const Obstacle& obstacle = motion.obstacles[j];
+        if (geometry::Collide(*solid.mesh, X_WS, *obstacle.mesh, obstacle.X_WO, request).collides)
+          return true;
+      }
+    }
+  }
+  return false;
+}
+
+// The checks of one candidate tool, cheapest and most often failing first: the table along the
+// whole motion, the static parts at the first pose, the part itself (remembered per candidate, it
+// does not depend on the motion), the static parts along the rest of the motion.
+template <typename HitsPartMemo>
+Verdict CheckTool(const std::vector<Solid>& tool, const MotionContext& motion,
+                  const HitsPartMemo& hits_part) {
+  if (HitsTable(tool, motion)) return Verdict::kHitsTable;
+  if (HitsObstacle(tool, motion, 0, 1)) return Verdict::kHitsStart;
+  if (hits_part()) return Verdict::kHitsPart;
+  if (HitsObstacle(tool, motion, 1, motion.poses.size())) return Verdict::kHitsMotion;
+  return Verdict::kFeasible;
+}
+
+// The first index in [0, count) whose evaluation is feasible, checking blocks in parallel (the
+// first block as wide as the thread pool, then doubling up to 256). Verdicts of every index up to
+// and including the winner (or all, when none) are appended to `verdicts`, so the counts do not
+// depend on the number of threads.
+template <typename Evaluate>
+std::optional<std::size_t> FirstFeasible(std::size_t count, const Evaluate& evaluate,
+                                         std::vector<Verdict>* verdicts) {
+  std::size_t block =
+      static_cast<std::size_t>(std::max(2, tbb::this_task_arena::max_concurrency()));
+  for (std::size_t begin = 0; begin < count;
+       begin += block, block = std::min<std::size_t>(2 * block, 256)) {
+    const std::size_t end = std::min(count, begin + block);
+    std::vector<Verdict> local(end - begin);
+    tbb::parallel_for(begin, end, [&](std::size_t i) { local[i - begin] = evaluate(i); });
+    for (std::size_t i = begin; i < end; ++i) {
+      verdicts->push_back(local[i - begin]);
+      if (local[i - begin] == Verdict::kFeasible) return i;
+    }
+  }
+  return std::nullopt;
+}
+
+bool Memoised(std::atomic<std::uint8_t>& slot, const std::function<bool()>& compute) {
+  std::uint8_t state = slot.load(std::memory_order_relaxed);
+  if (state == kUnknown) {
+    state = compute() ? kOverlaps : kClear;
+    slot.store(state, std::memory_order_relaxed);
+  }
+  return state == kOverlaps;
+}
+
+}  // namespace
+
+std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d>& motion_W,
+                                             double step, double radius) {
+  ASSEMBLE_THROW_UNLESS(step > 0 && radius >= 0, "densify: step {} must be > 0, radius {} >= 0",
+                        step, radius);
+  std::vector<Eigen::Isometry3d> poses;
+  if (motion_W.empty()) return poses;
+  poses.push_back(motion_W.front());
+  for (std::size_t k = 1; k < motion_W.size(); ++k) {
+    const Eigen::Isometry3d& X0 = motion_W[k - 1];
+    const Eigen::Isometry3d& X1 = motion_W[k];
+    const Eigen::Quaterniond q0(X0.linear());
+    const Eigen::Quaterniond q1(X1.linear());
+    const double travel =
+        (X1.translation() - X0.translation()).norm() + q0.angularDistance(q1) * radius;
+    const auto pieces = static_cast<std::size_t>(std::max(1.0, std::ceil(travel / step)));
+    for (std::size_t j = 1; j < pieces; ++j) {
+      const double s = static_cast<double>(j) / static_cast<double>(pieces);
+      Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+      X.linear() = q0.slerp(s, q1).toRotationMatrix();
+      X.translation() = (1 - s) * X0.translation() + s * X1.translation();
+      poses.push_back(X);
+    }
+    poses.push_back(X1);
+  }
+  return poses;
+}
+
+PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gripper& gripper,
+                                   const ContactOptions& options)
+    : part_(part), approaches_(gripper.approach_directions) {
+  const Stopwatch clock;
+  const geometry::TriangleMesh& mesh = part.part().mesh;
+  const geometry::MassProperties& mass = part.mass_properties();
+  mass_ = mass.volume;
+  inertia_ = mass.inertia;
+  frame_ = ComputePartFrameData(mesh, mass.center_of_mass);
+  for (const Eigen::Vector3d& v : mesh.vertices)
+    origin_radius_ = std::max(origin_radius_, v.norm());
+  hull_vertices_ = geometry::ConvexHull(mesh.vertices).vertices;
+  if (hull_vertices_.empty()) hull_vertices_ = mesh.vertices;  // flat: every vertex is extreme
+  samples_ = geometry::SampleSurfaceEven(mesh, options.samples, options.seed);
+  // Pairs closer than half the mean sample spacing at both ends are the same grasp.
+  const double spacing = std::sqrt(mesh.SurfaceArea() /
+                                   static_cast<double>(std::max<std::size_t>(1, samples_.size())));
+  pairs_ = FindAntipodalPairs(mesh, samples_, gripper, frame_, 0.5 * spacing, &stats_);
+  gripper_memo_ =
+      std::vector<std::atomic<std::uint8_t>>(pairs_.size() * static_cast<std::size_t>(approaches_));
+  pusher_memo_ = std::vector<std::atomic<std::uint8_t>>(samples_.size());
+  build_ms_ = clock.ElapsedMs();
+}
+
+bool PartContactModel::GripperHitsPart(std::size_t pair, int approach,
+                                       const std::function<bool()>& compute) const {
+  ASSEMBLE_DEMAND(pair < pairs_.size() && approach >= 0 && approach < approaches_);
+  return Memoised(gripper_memo_[pair * static_cast<std::size_t>(approaches_) +
+                                static_cast<std::size_t>(approach)],
+                  compute);
+}
+
+bool PartContactModel::PusherHitsPart(std::size_t sample,
+                                      const std::function<bool()>& compute) const {
+  ASSEMBLE_DEMAND(sample < samples_.size());
+  return Memoised(pusher_memo_[sample], compute);
+}
+
+struct ContactPlanner::Slot {
+  std::once_flag once;
+  std::unique_ptr<PartContactModel> model;
+};
+
+// Every finger, every standard-width palm and every pusher has the same size: one collision mesh
+// each, placed per candidate (building a BVH per candidate cost more than checking it).
+struct ContactPlanner::Shapes {
+  explicit Shapes(const Gripper& g)
+      : finger_size(g.finger_thickness, g.pad_width, g.finger_length),
+        palm_size(g.max_opening + 2 * g.finger_thickness, g.pad_width, g.palm_thickness),
+        finger(geometry::MakeBox(finger_size)),
+        palm(geometry::MakeBox(palm_size)),
+        pusher(PusherShape(g)),
+        finger_mesh(finger),
+        palm_mesh(palm),
+        pusher_mesh(pusher) {}
+  Eigen::Vector3d finger_size, palm_size;
+  geometry::TriangleMesh finger, palm, pusher;
+  geometry::CollisionMesh finger_mesh, palm_mesh, pusher_mesh;
+};
+
+ContactPlanner::ContactPlanner(const ContactOptions& options, double reference_length)
+    : options_(options),
+      gripper_(ResolveGripper(options.gripper, reference_length)),
+      shapes_(std::make_unique<Shapes>(gripper_)) {
+  ASSEMBLE_THROW_UNLESS(options.samples >= 1, "contact planner: samples must be >= 1");
+  ASSEMBLE_THROW_UNLESS(options.motion_step_fraction > 0,
+                        "contact planner: motion step fraction must be > 0, got {}",
+                        options.motion_step_fraction);
+  ASSEMBLE_THROW_UNLESS(options.max_push_residual >= 0 && options.push_regularization >= 0,
+                        "contact planner: push residual {} and regularisation {} must be >= 0",
+                        options.max_push_residual, options.push_regularization);
+}
+
+ContactPlanner::~ContactPlanner() = default;
+
+const PartContactModel& ContactPlanner::Model(const geometry::PartGeometry& part) const {
+  Slot* slot = nullptr;
+  {
+    std::lock_guard lock(mutex_);
+    std::unique_ptr<Slot>& entry = models_[&part];
+    if (!entry) entry = std::make_unique<Slot>();
+    slot = entry.get();
+  }
+  // Built in an isolated TBB region: the build runs parallel loops, and a thread waiting in one
+  // must not pick up an outer task that asks for this same model (re-entering call_once).
+  std::call_once(slot->once, [&] {
+    tbb::this_task_arena::isolate(
+        [&] { slot->model = std::make_unique<PartContactModel>(part, gripper_, options_); });
+  });
+  return *slot->model;
+}
+
+ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
+  ASSEMBLE_THROW_UNLESS(query.part != nullptr, "contact query without a part");
+  ASSEMBLE_THROW_UNLESS(!query.motion_W.empty(), "contact query for part '{}' without a motion",
+                        query.part->part().id);
+  ASSEMBLE_THROW_UNLESS(query.up.norm() > 0, "contact query: up must be non-zero");
+  for (const Obstacle& o : query.obstacles) {
+    ASSEMBLE_THROW_UNLESS(o.mesh != nullptr, "contact query: obstacle without a mesh");
+  }
+  const PartContactModel& model = Model(*query.part);
+  const Gripper& g = gripper_;
+  ContactResult result;
+
+  // The motion, densified for the largest tool: every gripper point lies within the part's
+  // origin radius plus the gripper's reach (finger length, palm, opening).
+  MotionContext motion;
+  motion.obstacles = query.obstacles;
+  for (const Obstacle& o : query.obstacles) {
+    motion.obstacle_boxes_W.push_back(TransformedBox(o.mesh->mesh().Bounds(), o.X_WO));
+  }
+  motion.table_height = query.table_height;
+  motion.up = query.up.normalized();
+  const double reach = model.origin_radius() + g.finger_length + g.palm_thickness + g.max_opening +
+                       2 * g.finger_thickness + std::max(g.pusher_length, g.pad_height);
+  double step = options_.motion_step_fraction * g.finger_thickness;
+  motion.poses = DensifyMotion(query.motion_W, step, reach);
+  if (motion.poses.size() > options_.max_motion_poses) {
+    step *=
+        static_cast<double>(motion.poses.size()) / static_cast<double>(options_.max_motion_poses);
+    motion.poses = DensifyMotion(query.motion_W, step, reach);
+  }
+  result.motion_poses = motion.poses.size();
+  result.motion_step = step;
+  const Eigen::Isometry3d& X_WP0 = query.motion_W.front();
+
+  // A motion that takes the part itself through the table cannot be carried out by any contact
+  // (the removal level does not know the table). Its lowest point is a hull vertex.
+  if (motion.table_height) {
+    double deepest = 0;
+    for (const Eigen::Isometry3d& X_WP : motion.poses) {
+      for (const Eigen::Vector3d& v : model.hull_vertices()) {
+        deepest = std::max(deepest, *motion.table_height - motion.up.dot(X_WP * v));
+      }
+    }
+    if (deepest > 5 * g.standoff) {
+      result.reason =
+          fmt::format("the motion takes the part itself {:.3g} below the table", deepest);
+      return result;
+    }
+  }
+
+  // ---- Grasps: pairs by ε, each pair's approaches from the highest palm down. ----
+  const std::vector<GraspPair>& pairs = model.pairs();
+  result.grasp_pairs = pairs.size();
+  const int approaches = g.approach_directions;
+  std::vector<std::pair<std::size_t, int>> candidates;  // (pair, approach) in ranking order
+  candidates.reserve(pairs.size() * static_cast<std::size_t>(approaches));
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    std::vector<int> order(static_cast<std::size_t>(approaches));
+    std::iota(order.begin(), order.end(), 0);
+    if (g.prefer_from_above) {
+      std::vector<double> downness(order.size());
+      for (int k = 0; k < approaches; ++k) {
+        const Eigen::Vector3d z_W =
+            X_WP0.linear() * GraspFrame(pairs[i], k, approaches).linear().col(2);
+        downness[static_cast<std::size_t>(k)] = -motion.up.dot(z_W);
+      }
+      std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+        return downness[static_cast<std::size_t>(a)] >
+               downness[static_cast<std::size_t>(b)] + 1e-12;
+      });
+    }
+    for (int k : order) candidates.emplace_back(i, k);
+  }
+  std::vector<Verdict> verdicts;
+  const std::optional<std::size_t> grasp = FirstFeasible(
+      candidates.size(),
+      [&](std::size_t c) {
+        const auto [i, k] = candidates[c];
+        const std::array<ToolBox, 3> boxes =
+            GripperBoxes(pairs[i], GraspFrame(pairs[i], k, approaches), g);
+        // A palm wider than the standard one (a grasp at the full opening) gets its own mesh.
+        std::optional<geometry::TriangleMesh> wide_palm;
+        std::optional<geometry::CollisionMesh> wide_palm_mesh;
+        const Shapes& shapes = *shapes_;
+        std::vector<Solid> tool = {{&shapes.finger, &shapes.finger_mesh, boxes[0].X_PB},
+                                   {&shapes.finger, &shapes.finger_mesh, boxes[1].X_PB},
+                                   {&shapes.palm, &shapes.palm_mesh, boxes[2].X_PB}};
+        if (boxes[2].size.x() > shapes.palm_size.x() * (1 + 1e-12)) {
+          wide_palm.emplace(geometry::MakeBox(boxes[2].size));
+          wide_palm_mesh.emplace(*wide_palm);
+          tool[2] = {&*wide_palm, &*wide_palm_mesh, boxes[2].X_PB};
+        }
+        return CheckTool(tool, motion, [&] {
+          return model.GripperHitsPart(i, k, [&] { return HitsPart(tool, *query.part); });
+        });
+      },
+      &verdicts);
+  result.grasps_tried = verdicts.size();
+  for (Verdict v : verdicts) {
+    result.grasps_hit_part += v == Verdict::kHitsPart;
+    result.grasps_hit_table += v == Verdict::kHitsTable;
+    result.grasps_hit_start += v == Verdict::kHitsStart;
+    result.grasps_hit_motion += v == Verdict::kHitsMotion;
+  }
+  if (grasp) {
+    const auto [i, k] = candidates[*grasp];
+    const GraspPair& pair = pairs[i];
+    result.status = ContactStatus::kGrasp;
+    for (int c = 0; c < 2; ++c) {
+      result.points_P.push_back(pair.points[static_cast<std::size_t>(c)]);
+      result.normals_P.push_back(pair.normals[static_cast<std::size_t>(c)]);
+      result.points_W.push_back(X_WP0 * pair.points[static_cast<std::size_t>(c)]);
+      result.normals_W.push_back(X_WP0.linear() * pair.normals[static_cast<std::size_t>(c)]);
+    }
+    result.X_PG = GraspFrame(pair, k, approaches);
+    result.X_WG = X_WP0 * result.X_PG;
+    result.approach_W = result.X_WG.linear().col(2);
+    result.width = pair.width;
+    result.quality = pair.epsilon;
+    return result;
+  }
+  const std::string grasp_reason =
+      pairs.empty() ? "no antipodal pair within the opening"
+                    : fmt::format(
+                          "every grasp collides along the motion ({} candidates: {} with the "
+                          "part itself, {} with the table, {} with static parts at the start, "
+                          "{} later)",
+                          result.grasps_tried, result.grasps_hit_part, result.grasps_hit_table,
+                          result.grasps_hit_start, result.grasps_hit_motion);
+  if (!options_.allow_push) {
+    result.reason = "no grasp: " + grasp_reason;
+    return result;
+  }
+
+  // ---- Push: every sample solved, then the best within the residual, collision-checked. ----
+  const std::optional<Wrench> wrench =
+      RequiredWrench(query.motion_W, model.mass(), model.frame().center_of_mass, model.inertia(),
+                     model.frame().characteristic_length);
+  if (!wrench) {
+    result.reason = "no grasp: " + grasp_reason + "; no push: the motion does not move the part";
+    return result;
+  }
+  const geometry::SurfaceSamples& samples = model.samples();
+  std::vector<PushSolution> solutions(samples.size());
+  tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t s) {
+    solutions[s] = SolvePushForce(
+        samples.points[s] - model.frame().center_of_mass, -samples.normals[s], *wrench, g.mu,
+        model.frame().characteristic_length, options_.push_regularization);
+  });
+  result.push_candidates = samples.size();
+  std::vector<std::size_t> order;
+  for (std::size_t s = 0; s < samples.size(); ++s) {
+    if (solutions[s].residual <= options_.max_push_residual) order.push_back(s);
+  }
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    if (solutions[a].residual != solutions[b].residual)
+      return solutions[a].residual < solutions[b].residual;
+    const double fa = solutions[a].force.norm(), fb = solutions[b].force.norm();
+    if (fa != fb) return fa < fb;
+    return a < b;
+  });
+  result.pushes_in_residual = order.size();
+  std::vector<Verdict> push_verdicts;
+  const std::optional<std::size_t> push = FirstFeasible(
+      order.size(),
+      [&](std::size_t c) {
+        const std::size_t s = order[c];
+        const std::vector<Solid> tool = {{&shapes_->pusher, &shapes_->pusher_mesh,
+                                          PusherPose(samples.points[s], samples.normals[s], g)}};
+        return CheckTool(tool, motion, [&] {
+          return model.PusherHitsPart(s, [&] { return HitsPart(tool, *query.part); });
+        });
+      },
+      &push_verdicts);
+  result.pushes_tried = push_verdicts.size();
+  result.pushes_rejected = result.pushes_tried - (push ? 1 : 0);
+  if (push) {
+    const std::size_t s = order[*push];
+    result.status = ContactStatus::kPush;
+    result.points_P = {samples.points[s]};
+    result.normals_P = {samples.normals[s]};
+    result.points_W = {X_WP0 * samples.points[s]};
+    result.normals_W = {X_WP0.linear() * samples.normals[s]};
+    result.force_P = solutions[s].force;
+    result.force_W = X_WP0.linear() * solutions[s].force;
+    result.quality = solutions[s].residual;
+    return result;
+  }
+  const double best_residual =
+      solutions.empty() ? 1.0
+                        : std::min_element(solutions.begin(), solutions.end(),
+                                           [](const PushSolution& a, const PushSolution& b) {
+                                             return a.residual < b.residual;
+                                           })
+                              ->residual;
+  const std::string push_reason =
+      order.empty() ? fmt::format("no push point within the residual {} (best {:.3g})",
+                                  options_.max_push_residual, best_residual)
+                    : fmt::format(
+                          "every push point within the residual collides along the motion ({} "
+                          "tried)",
+                          result.pushes_tried);
+  result.reason = "no grasp: " + grasp_reason + "; no push: " + push_reason;
+  return result;
+}
+
+}  // namespace assemble::contact

@@ -1,0 +1,178 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "assemble/contact/grasp.h"
+#include "assemble/contact/gripper.h"
+#include "assemble/geometry/assembly.h"
+
+/// The contact level (level 3 of Zhu et al., ICRA 2024): where a robot can hold a part, or push
+/// it, so that it follows a given motion. Grasps are antipodal pairs ranked by Ferrari–Canny and
+/// filtered by collision along the whole motion; when none survives, one push point from the
+/// friction-cone problem (1) of the paper.
+namespace assemble::contact {
+
+struct ContactOptions {
+  GripperParams gripper;
+  std::size_t samples = 512;  ///< surface samples per part (the paper's 512), SampleSurfaceEven
+  std::uint64_t seed = 1;     ///< seed of those samples
+  bool allow_push = true;     ///< fall back to a push when no grasp survives
+  /// A push is accepted when ‖G F − W‖ / ‖W‖ (scaled wrenches, see SolvePushForce) is at most
+  /// this: the single contact reproduces the needed wrench to within 10 %.
+  double max_push_residual = 0.1;
+  /// λ of the push relaxation, relative to ‖W‖² (picks the least force among near-equal fits).
+  double push_regularization = 1e-4;
+  /// Poses along a motion are checked so that no point of the gripper moves more than this
+  /// fraction of the finger thickness between two checks.
+  double motion_step_fraction = 0.5;
+  /// Upper bound on the poses checked along one motion; a longer motion gets a coarser step
+  /// (reported in ContactResult::motion_step).
+  std::size_t max_motion_poses = 20000;
+};
+
+/// A fixed obstacle during a motion: a collision mesh at its pose.
+struct Obstacle {
+  const geometry::CollisionMesh* mesh = nullptr;
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+};
+
+/// One question: how can `part` be held or pushed along `motion_W`?
+struct ContactQuery {
+  const geometry::PartGeometry* part = nullptr;
+  /// The part's poses X_WP along the motion; the contact is made at the first. Consecutive poses
+  /// are joined by lerp of translation and slerp of rotation (the motion format's convention).
+  std::vector<Eigen::Isometry3d> motion_W;
+  std::vector<Obstacle> obstacles;  ///< the static parts, at their poses
+  /// The table: everything with up·x below this height is solid. nullopt: no table.
+  std::optional<double> table_height;
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+};
+
+enum class ContactStatus { kGrasp, kPush, kNone };
+const char* ToString(ContactStatus status);  ///< "grasp", "push", "none"
+
+/// The best feasible contact for a query, or why there is none.
+struct ContactResult {
+  ContactStatus status = ContactStatus::kNone;
+  std::string reason;  ///< for kNone: why not (both the grasp and the push stage)
+  /// Grasp: the two contacts; push: the one push point. Outward unit normals. World frame at the
+  /// motion's first pose, and part frame.
+  std::vector<Eigen::Vector3d> points_W, normals_W, points_P, normals_P;
+  /// Grasp: the approach (palm → fingertips) and the gripper frame (GraspFrame).
+  Eigen::Vector3d approach_W = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d X_WG = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_PG = Eigen::Isometry3d::Identity();
+  double width = 0;
+  /// Push: the force on the part (RequiredWrench's scale: about the part's mass for a
+  /// translation), world and part frame.
+  Eigen::Vector3d force_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d force_P = Eigen::Vector3d::Zero();
+  double quality = 0;  ///< grasp: ε; push: the residual ‖G F − W‖ / ‖W‖
+  // What was tried, in ranking order up to the winner (so the counts do not depend on threads).
+  std::size_t grasp_pairs = 0;         ///< antipodal pairs of the part (its PartContactModel)
+  std::size_t grasps_tried = 0;        ///< (pair, approach) candidates checked
+  std::size_t grasps_hit_part = 0;     ///< rejected: the gripper overlaps the part itself
+  std::size_t grasps_hit_table = 0;    ///< rejected: below the table somewhere on the motion
+  std::size_t grasps_hit_start = 0;    ///< rejected: hits a static part at the first pose
+  std::size_t grasps_hit_motion = 0;   ///< rejected: hits a static part later on the motion
+  std::size_t push_candidates = 0;     ///< surface samples solved for a push
+  std::size_t pushes_in_residual = 0;  ///< of those, within max_push_residual
+  std::size_t pushes_tried = 0;        ///< collision-checked
+  std::size_t pushes_rejected = 0;     ///< of those, the pusher collides
+  std::size_t motion_poses = 0;        ///< poses checked along the motion
+  double motion_step = 0;              ///< the largest gripper-point travel between two of them
+};
+
+/// Lerp + slerp between consecutive poses, subdivided so that a point within `radius` of the
+/// part's origin moves at most `step` between consecutive output poses (rotation angle × radius
+/// + translation bound the travel). The input poses are all kept.
+std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d>& motion_W,
+                                             double step, double radius);
+
+/// Everything about one part that does not depend on the motion, built once: surface samples,
+/// antipodal pairs ranked by ε, mass data, and memos of "the gripper (or pusher) overlaps the
+/// part itself" per candidate (filled lazily, thread-safe: each entry is a pure function of the
+/// part, so any thread may fill it).
+class PartContactModel {
+ public:
+  PartContactModel(const geometry::PartGeometry& part, const Gripper& gripper,
+                   const ContactOptions& options);
+
+  const geometry::PartGeometry& part() const { return part_; }
+  const geometry::SurfaceSamples& samples() const { return samples_; }
+  /// Best ε first.
+  const std::vector<GraspPair>& pairs() const { return pairs_; }
+  const AntipodalStats& antipodal_stats() const { return stats_; }
+  const PartFrameData& frame() const { return frame_; }
+  double mass() const { return mass_; }
+  const Eigen::Matrix3d& inertia() const { return inertia_; }
+  /// Largest distance from the part frame's origin to a vertex.
+  double origin_radius() const { return origin_radius_; }
+  /// The vertices of the part's convex hull (part frame): the extreme points in any direction.
+  const std::vector<Eigen::Vector3d>& hull_vertices() const { return hull_vertices_; }
+  double build_ms() const { return build_ms_; }
+
+  /// Whether the gripper of (pair, approach) overlaps the part itself: `compute()` on the first
+  /// call, the remembered answer after.
+  bool GripperHitsPart(std::size_t pair, int approach, const std::function<bool()>& compute) const;
+  /// The same for the pusher at `sample`.
+  bool PusherHitsPart(std::size_t sample, const std::function<bool()>& compute) const;
+
+ private:
+  const geometry::PartGeometry& part_;
+  int approaches_;
+  geometry::SurfaceSamples samples_;
+  std::vector<GraspPair> pairs_;
+  AntipodalStats stats_;
+  PartFrameData frame_;
+  double mass_ = 0;
+  Eigen::Matrix3d inertia_ = Eigen::Matrix3d::Zero();
+  double origin_radius_ = 0;
+  std::vector<Eigen::Vector3d> hull_vertices_;
+  double build_ms_ = 0;
+  // 0 unknown, 1 clear, 2 overlaps.
+  mutable std::vector<std::atomic<std::uint8_t>> gripper_memo_;
+  mutable std::vector<std::atomic<std::uint8_t>> pusher_memo_;
+};
+
+/// Finds the best feasible contact for a part's motion (none, at once, when the motion takes the
+/// part itself more than 5 standoffs below the table): the antipodal grasp of highest ε whose
+/// gripper (GripperBoxes) overlaps neither the part itself, nor the table, nor any static part at
+/// any pose along the densified motion; else the push point of least residual (then least force,
+/// then sample index) within max_push_residual whose pusher (PusherShape at PusherPose) is
+/// collision-free along the motion. Per-part models are built on first use and kept (keyed by the
+/// PartGeometry's address, which must stay alive). Thread-safe and deterministic: candidates are
+/// checked in parallel blocks, and the winner is the first feasible one in ranking order.
+class ContactPlanner {
+ public:
+  /// `reference_length` (> 0) resolves the gripper's default lengths (use the assembly
+  /// diagonal). Throws InputError for an invalid gripper.
+  ContactPlanner(const ContactOptions& options, double reference_length);
+  ~ContactPlanner();
+
+  const Gripper& gripper() const { return gripper_; }
+  const ContactOptions& options() const { return options_; }
+  const PartContactModel& Model(const geometry::PartGeometry& part) const;
+  ContactResult Plan(const ContactQuery& query) const;
+
+ private:
+  struct Slot;
+  struct Shapes;
+  ContactOptions options_;
+  Gripper gripper_;
+  std::unique_ptr<Shapes> shapes_;  // collision meshes of the finger, palm and pusher solids
+  mutable std::mutex mutex_;
+  mutable std::map<const geometry::PartGeometry*, std::unique_ptr<Slot>> models_;
+};
+
+}  // namespace assemble::contact

@@ -1,0 +1,99 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "assemble/contact/gripper.h"
+#include "assemble/geometry/sampling.h"
+#include "assemble/geometry/triangle_mesh.h"
+
+namespace assemble::contact {
+
+/// Two antipodal contacts on a part, in the part frame. Contact 0 is a surface sample, contact 1
+/// where the ray from it along its inward normal leaves the part (FindAntipodalPairs); the closing
+/// axis runs from contact 0 to contact 1.
+struct GraspPair {
+  std::array<Eigen::Vector3d, 2> points{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  std::array<Eigen::Vector3d, 2> normals{Eigen::Vector3d::Zero(),
+                                         Eigen::Vector3d::Zero()};  ///< outward, unit
+  double width = 0;    ///< distance between the contacts
+  double epsilon = 0;  ///< Ferrari–Canny ε (soft fingers, torque / characteristic length)
+  int sample = -1;     ///< the surface sample contact 0 is
+  Eigen::Vector3d axis() const { return (points[1] - points[0]).normalized(); }
+};
+
+/// What happened to the surface samples on the way to antipodal pairs.
+struct AntipodalStats {
+  std::size_t samples = 0;
+  std::size_t no_exit = 0;  ///< the inward ray left through no face facing along it (open mesh)
+  std::size_t outside_cone = 0;     ///< the exit's normal is outside the friction cone
+  std::size_t outside_opening = 0;  ///< width outside [min_opening, max_opening]
+  std::size_t duplicates = 0;       ///< the same two contacts as an earlier pair, reversed
+  std::size_t no_closure = 0;       ///< ε = 0 (not force closure)
+  std::size_t far_pairs = 0;        ///< extra pairs at the farthest exit within the opening
+  std::size_t pairs = 0;            ///< kept
+};
+
+/// The part's data the grasp metric needs: centre of mass and the characteristic length that
+/// divides torques (the largest distance from the centre of mass to a mesh vertex, so that every
+/// contact's torque-per-force is at most 1 and ε does not depend on the part's scale).
+struct PartFrameData {
+  Eigen::Vector3d center_of_mass = Eigen::Vector3d::Zero();
+  double characteristic_length = 1;
+};
+PartFrameData ComputePartFrameData(const geometry::TriangleMesh& mesh,
+                                   const Eigen::Vector3d& center_of_mass);
+
+/// Antipodal pairs of a part. From every sample a ray runs into the part along the sample's
+/// inward normal through every crossing up to the largest opening (the first face hit must be an
+/// exit, facing along the ray). Candidates: the first exit (across the local thickness) and the
+/// farthest exit within the opening (across the whole part: a gear's teeth, a tube); each is
+/// kept when the connecting line lies inside both friction cones (angle to the inward normal ≤
+/// atan μ: exact at the sample by construction, tested at the exit), its width lies in the
+/// gripper's opening range, it is not the reverse of an earlier pair (both ends within
+/// `duplicate_distance`), and its Ferrari–Canny ε (GraspEpsilon, soft fingers) is positive.
+/// Returned best ε first, ties by sample index. Parallel over samples (TBB), deterministic.
+std::vector<GraspPair> FindAntipodalPairs(const geometry::TriangleMesh& mesh,
+                                          const geometry::SurfaceSamples& samples,
+                                          const Gripper& gripper, const PartFrameData& frame,
+                                          double duplicate_distance,
+                                          AntipodalStats* stats = nullptr);
+
+/// The gripper's frame G for a grasp, in the part frame (X_PG): origin midway between the
+/// contacts, x the closing axis (contact 0 → 1), z the approach (palm → fingertips), y = z × x.
+/// Approach `index` of `count` evenly spaced about the closing axis, starting from a fixed
+/// perpendicular of the axis (OrthonormalTangents).
+Eigen::Isometry3d GraspFrame(const GraspPair& pair, int index, int count);
+
+/// One solid of a tool: a box of full edge lengths `size` centred at X_PB (part frame).
+struct ToolBox {
+  Eigen::Isometry3d X_PB = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();
+};
+
+/// The gripper's solids for a grasp, in the part frame: finger 0, finger 1 and the palm. Each
+/// finger box is finger_thickness along x, pad_width along y, and runs from the tip at
+/// z = +pad_height/2 (so the pad's centre is at the contact's height) back to the palm at
+/// z = pad_height/2 − finger_length; the palm box (palm_thickness along z, pad_width along y)
+/// spans the full opening plus both fingers behind them. Each finger's inner face is
+/// perpendicular to the closing axis and set back from its contact just far enough that the
+/// pad's four corners clear the contact's tangent plane by `standoff`: a pad touches the part only
+/// at the contact by construction, so any overlap with the part itself is a real collision (a
+/// concave spot, a finger through another portion of the part, the palm against it).
+std::array<ToolBox, 3> GripperBoxes(const GraspPair& pair, const Eigen::Isometry3d& X_PG,
+                                    const Gripper& gripper);
+/// GripperBoxes as one closed mesh (36 triangles), part frame.
+geometry::TriangleMesh GripperMesh(const GraspPair& pair, const Eigen::Isometry3d& X_PG,
+                                   const Gripper& gripper);
+
+/// The pusher's frame for a push at `p_PC` with outward normal `n_P` (part frame): z along the
+/// normal, the origin on it at standoff + pusher_length / 2 from the point, so PusherShape()
+/// placed there runs from `standoff` to standoff + pusher_length behind the point.
+Eigen::Isometry3d PusherPose(const Eigen::Vector3d& p_PC, const Eigen::Vector3d& n_P,
+                             const Gripper& gripper);
+/// The pusher in its own frame: a cylinder of pusher_radius and pusher_length along z, 16 sides.
+geometry::TriangleMesh PusherShape(const Gripper& gripper);
+
+}  // namespace assemble::contact

@@ -1,0 +1,189 @@
+#include "assemble/plan/pipeline.h"
+
+#include <fmt/format.h>
+
+#include <tbb/parallel_for.h>
+
+#include <limits>
+
+#include "assemble/common/timer.h"
+#include "assemble/disassembly/contact_check.h"
+
+namespace assemble::plan {
+
+SequenceResult PhysicsSequencer::Sequence(const geometry::Assembly& assembly) {
+  SequenceResult out;
+  if (assembly.num_parts() > disassembly::kMaxParts) {
+    out.message = fmt::format("{} parts; disassembly supports at most {}", assembly.num_parts(),
+                              disassembly::kMaxParts);
+    return out;
+  }
+  const disassembly::PhysicsRemovalOracle oracle(assembly, removal_);
+  const disassembly::AlwaysExecutable always;
+  std::unique_ptr<disassembly::ContactExecutabilityCheck> check;
+  if (contact_check_) {
+    check = std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, contact_);
+  }
+  const disassembly::ExecutabilityCheck& exec =
+      check ? static_cast<const disassembly::ExecutabilityCheck&>(*check) : always;
+  result_ = disassembly::PlanDisassembly(assembly, oracle, exec, planner_);
+  const disassembly::PlannerStats& st = result_.stats;
+  out.summary = fmt::format(
+      "{} states, {} removal questions ({} answered by the cache), {} sweeps, {} simulations, {} "
+      "removals refused by the contact check",
+      st.states, st.removal_queries, st.cache_hits_success + st.cache_hits_failure,
+      st.translation_sweeps, st.simulations, st.exec_rejections);
+  if (result_.status != disassembly::PlanStatus::kSolved) {
+    out.message = fmt::format("{}{}{}", disassembly::ToString(result_.status),
+                              result_.message.empty() ? "" : ": ", result_.message);
+    return out;
+  }
+  out.solved = true;
+  out.order = result_.sequence;  // assembly order: the removal order reversed
+  const std::size_t n = result_.removal_order.size();
+  out.removal_paths.resize(n);
+  // removal_order[k] (k < n - 1) has removals[k]; the base (last removed, first assembled) none.
+  for (std::size_t k = 0; k + 1 < n; ++k) out.removal_paths[n - 1 - k] = result_.removals[k].path_W;
+  return out;
+}
+
+PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequencer,
+                           const PipelineOptions& options) {
+  PipelineResult result;
+  Plan& plan = result.plan;
+  plan.assembly = &assembly;
+  plan.seed = options.seed;
+  const Stopwatch total;
+
+  // Level 1: the sequence.
+  Stopwatch clock;
+  const SequenceResult sequence = sequencer.Sequence(assembly);
+  plan.times.sequence_ms = clock.ElapsedMs();
+  result.sequence_summary = sequence.summary;
+  if (!sequence.solved) {
+    result.status = PipelineResult::Status::kNoSequence;
+    result.message = "no assembly sequence: " + sequence.message;
+    plan.times.total_ms = total.ElapsedMs();
+    return result;
+  }
+  plan.sequence = sequence.order;
+
+  // Level 2: resting poses, then motions. A part rests on its most stable placement that leaves
+  // a grasp: one the gripper can take from the table and lift (checked by the contact level).
+  clock.Restart();
+  contact::ContactOptions contact_options = options.contact;
+  contact_options.seed = options.seed;
+  const contact::ContactPlanner contacts(contact_options, assembly.Diagonal());
+  const motion::Table table = motion::TableOf(assembly);
+  motion::RestingOptions resting_options = options.resting;
+  resting_options.seed = options.seed;
+  resting_options.graspable = [&](std::size_t part, const Eigen::Matrix3d& R_WP) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = R_WP;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& v : assembly.part(part).mesh.vertices) {
+      lowest = std::min(lowest, table.up_W.dot(R_WP * v));
+    }
+    X.translation() = (table.height - lowest) * table.up_W;
+    Eigen::Isometry3d lifted = X;
+    lifted.translation() += 0.05 * assembly.Diagonal() * table.up_W;
+    contact::ContactQuery query;
+    query.part = &assembly.geometry(part);
+    query.motion_W = {X, lifted};
+    query.table_height = table.height;
+    query.up = table.up_W;
+    return contacts.Plan(query).status == contact::ContactStatus::kGrasp;
+  };
+  const motion::RestingLayout layout = motion::ComputeRestingPoses(assembly, resting_options);
+  plan.table_height = layout.table.height;
+  for (const motion::RestingPose& r : layout.poses) plan.X_WP_rest.push_back(r.X_WP);
+  motion::MotionOptions motion_options = options.motion;
+  motion_options.seed = options.seed;
+  const motion::MotionPlan motions = motion::PlanMotions(assembly, sequence.order,
+                                                         sequence.removal_paths, plan.X_WP_rest,
+                                                         motion_options);
+  plan.times.motion_ms = clock.ElapsedMs();
+
+  // Level 3: a contact along each whole motion, in parallel (each step is independent).
+  clock.Restart();
+  plan.gripper = contacts.gripper();
+  const std::size_t n = sequence.order.size();
+  plan.steps.resize(n);
+  result.steps.resize(n);
+  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t k) {
+    const motion::Motion& m = motions.motions[k];
+    PlanStep& step = plan.steps[k];
+    StepReport& report = result.steps[k];
+    step.part = sequence.order[k];
+    step.statics.assign(sequence.order.begin(), sequence.order.begin() + static_cast<long>(k));
+    report.motion_status = m.status;
+    report.motion_message = m.message;
+    report.rrt_ms = m.rrt_ms;
+    step.motion_status = m.status == motion::MotionStatus::kSolved
+                             ? "ok"
+                             : fmt::format("{}: {}", motion::ToString(m.status), m.message);
+    if (m.status != motion::MotionStatus::kSolved) {
+      step.path = {plan.X_WP_rest[step.part], assembly.part(step.part).X_WP};
+      step.contact.status = "no motion";
+      report.contact_reason = "no motion to hold the part along";
+      return;
+    }
+    step.path = m.path_W;
+    step.insertion_start = m.insertion_begin;
+    step.path_length = PathLength(assembly.part(step.part), step.path);
+    contact::ContactQuery query;
+    query.part = &assembly.geometry(step.part);
+    query.motion_W = step.path;
+    for (std::size_t q : m.static_parts) {
+      query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), assembly.part(q).X_WP});
+    }
+    for (std::size_t q : m.resting_parts) {
+      query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), plan.X_WP_rest[q]});
+    }
+    query.table_height = layout.table.height;
+    query.up = assembly.up();
+    const contact::ContactResult c = contacts.Plan(query);
+    report.contact_status = c.status;
+    report.contact_reason = c.reason;
+    PlanContact& pc = step.contact;
+    pc.mu = contacts.gripper().mu;
+    pc.points_P = c.points_P;
+    pc.normals_P = c.normals_P;
+    if (c.status == contact::ContactStatus::kGrasp) {
+      pc.kind = PlanContact::Kind::kGrasp;
+      pc.quality = c.quality;
+      pc.X_PG = c.X_PG;
+    } else if (c.status == contact::ContactStatus::kPush) {
+      pc.kind = PlanContact::Kind::kPush;
+      pc.force_P = c.force_P;
+      pc.residual = c.quality;
+    } else {
+      pc.kind = PlanContact::Kind::kNone;
+      pc.status = c.reason;
+    }
+  });
+  plan.times.contact_ms = clock.ElapsedMs();
+  plan.times.total_ms = total.ElapsedMs();
+
+  std::vector<std::string> problems;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::string& id = assembly.part(plan.steps[k].part).id;
+    if (result.steps[k].motion_status != motion::MotionStatus::kSolved) {
+      problems.push_back(fmt::format("step {} ({}): no motion ({})", k + 1, id,
+                                     result.steps[k].motion_message));
+    } else if (result.steps[k].contact_status == contact::ContactStatus::kNone) {
+      problems.push_back(fmt::format("step {} ({}): no contact ({})", k + 1, id,
+                                     result.steps[k].contact_reason));
+    }
+  }
+  if (problems.empty()) {
+    result.status = PipelineResult::Status::kComplete;
+  } else {
+    result.status = PipelineResult::Status::kIncomplete;
+    result.message = fmt::format("{} of {} steps incomplete: {}", problems.size(), n, problems[0]);
+    for (std::size_t i = 1; i < problems.size(); ++i) result.message += "; " + problems[i];
+  }
+  return result;
+}
+
+}  // namespace assemble::plan

@@ -1,0 +1,91 @@
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "assemble/contact/contact_planner.h"
+#include "assemble/disassembly/planner.h"
+#include "assemble/disassembly/removal.h"
+#include "assemble/geometry/assembly.h"
+#include "assemble/motion/planner.h"
+#include "assemble/motion/resting.h"
+#include "assemble/plan/plan.h"
+
+namespace assemble::plan {
+
+/// Level 1's answer in the form the later levels need: an assembly order and, per step, the
+/// part's removal path (world poses from its assembled pose out to a pose clear of the parts
+/// assembled before it; empty for the base).
+struct SequenceResult {
+  bool solved = false;
+  std::string message;  ///< why not, when not solved
+  std::vector<std::size_t> order;
+  std::vector<std::vector<Eigen::Isometry3d>> removal_paths;
+  std::string summary;  ///< one line of statistics for the report
+};
+
+/// The seam between the plan and whatever finds a sequence: the physics planner today
+/// (PhysicsSequencer), the learned PAST model later.
+class Sequencer {
+ public:
+  virtual ~Sequencer() = default;
+  virtual SequenceResult Sequence(const geometry::Assembly& assembly) = 0;
+};
+
+/// Assembly-by-disassembly (disassembly::PlanDisassembly) with the physics removal oracle and
+/// the contact level as its isExec.
+class PhysicsSequencer : public Sequencer {
+ public:
+  PhysicsSequencer(disassembly::RemovalOptions removal, disassembly::PlannerOptions planner,
+                   contact::ContactOptions contact, bool contact_check = true)
+      : removal_(removal), planner_(planner), contact_(std::move(contact)),
+        contact_check_(contact_check) {}
+  SequenceResult Sequence(const geometry::Assembly& assembly) override;
+  const disassembly::DisassemblyResult& result() const { return result_; }
+
+ private:
+  disassembly::RemovalOptions removal_;
+  disassembly::PlannerOptions planner_;
+  contact::ContactOptions contact_;
+  bool contact_check_;
+  disassembly::DisassemblyResult result_;
+};
+
+struct PipelineOptions {
+  std::uint64_t seed = 1;
+  contact::ContactOptions contact;
+  motion::MotionOptions motion;
+  motion::RestingOptions resting;
+};
+
+/// What `assemble plan` reports per step beyond the plan itself.
+struct StepReport {
+  motion::MotionStatus motion_status = motion::MotionStatus::kNoPath;
+  std::string motion_message;
+  contact::ContactStatus contact_status = contact::ContactStatus::kNone;
+  std::string contact_reason;
+  double rrt_ms = 0;
+};
+
+struct PipelineResult {
+  enum class Status { kComplete, kNoSequence, kIncomplete };
+  Status status = Status::kNoSequence;
+  std::string message;
+  Plan plan;
+  std::vector<StepReport> steps;
+  std::string sequence_summary;
+};
+
+/// The three levels in order: the sequence from `sequencer`, resting poses and motions
+/// (motion::ComputeRestingPoses, motion::PlanMotions), then for each step the best contact along
+/// its whole motion (contact::ContactPlanner, with the parts assembled before it and the parts
+/// still resting as obstacles, and the table). kIncomplete when some step has no motion or no
+/// contact (the plan still holds every step, with statuses saying which and why).
+PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequencer,
+                           const PipelineOptions& options);
+
+}  // namespace assemble::plan

@@ -1,0 +1,356 @@
+#include "assemble/plan/verify.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "assemble/common/error.h"
+#include "assemble/contact/grasp.h"
+#include "assemble/contact/gripper.h"
+#include "assemble/geometry/collision.h"
+#include "assemble/geometry/mesh_penetration.h"
+#include "assemble/io/json_util.h"
+#include "assemble/io/mesh_reader.h"
+
+namespace assemble::plan {
+
+using Eigen::Isometry3d;
+using Eigen::Vector3d;
+using nlohmann::json;
+
+namespace {
+
+struct VerifyPart {
+  std::string id;
+  geometry::TriangleMesh mesh;
+  std::unique_ptr<geometry::CollisionMesh> collision;
+  std::vector<Vector3d> probes;
+  Isometry3d X_WP = Isometry3d::Identity();
+  std::optional<Isometry3d> X_WP_rest;
+  Vector3d center = Vector3d::Zero();  // bounding-box centre, part frame
+  double radius = 0;                   // of the vertices about it
+};
+
+const json& Field(const json& object, const char* name, const std::string& context) {
+  ASSEMBLE_INPUT_UNLESS(object.is_object() && object.contains(name), "{}: missing \"{}\"", context,
+                        name);
+  return object.at(name);
+}
+
+std::string String(const json& value, const std::string& context) {
+  ASSEMBLE_INPUT_UNLESS(value.is_string(), "{}: expected a string", context);
+  return value.get<std::string>();
+}
+
+Isometry3d Lerp(const Isometry3d& a, const Isometry3d& b, double t) {
+  const Eigen::Quaterniond qa(a.linear()), qb(b.linear());
+  Isometry3d X = Isometry3d::Identity();
+  X.linear() = qa.slerp(t, qb).toRotationMatrix();
+  X.translation() = (1 - t) * a.translation() + t * b.translation();
+  return X;
+}
+
+double Angle(const Isometry3d& a, const Isometry3d& b) {
+  return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
+}
+
+double LowestAlong(const geometry::TriangleMesh& mesh, const Isometry3d& X, const Vector3d& up) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Vector3d& v : mesh.vertices) lowest = std::min(lowest, up.dot(X * v));
+  return lowest;
+}
+
+// Angle between the unit vector d and the inward normal -n is within the cone of half-angle
+// atan μ.
+bool InCone(const Vector3d& d, const Vector3d& n, double mu) {
+  return d.normalized().dot(-n.normalized()) >= std::cos(std::atan(mu)) - 1e-9;
+}
+
+}  // namespace
+
+VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOptions& options) {
+  const std::string file = plan_json.string();
+  std::ifstream in(plan_json);
+  ASSEMBLE_INPUT_UNLESS(in.good(), "{}: cannot read the plan", file);
+  std::stringstream text;
+  text << in.rdbuf();
+  json plan;
+  try {
+    plan = json::parse(text.str());
+  } catch (const json::exception& e) {
+    throw InputError(fmt::format("{}: not valid JSON ({})", file, e.what()));
+  }
+  ASSEMBLE_INPUT_UNLESS(plan.is_object() && plan.value("format", "") == "assemble-plan/1",
+                        "{}: not an assemble-plan/1 file (\"format\" is missing or different)",
+                        file);
+  VerifyReport report;
+  report.units = plan.value("units", "unknown");
+  auto violation = [&report](int step, int pose, std::string what) {
+    report.violations.push_back({step, pose, std::move(what)});
+  };
+
+  // ---- the assembly ----
+  const json& assembly = Field(plan, "assembly", file);
+  const Vector3d up =
+      assembly.contains("up")
+          ? io::internal::Vector3FromJson(assembly["up"], file + ": assembly.up").normalized()
+          : Vector3d::UnitZ();
+  const json& parts_json = Field(assembly, "parts", file + ": assembly");
+  ASSEMBLE_INPUT_UNLESS(parts_json.is_array() && !parts_json.empty(),
+                        "{}: assembly.parts must be a non-empty array", file);
+  std::vector<VerifyPart> parts(parts_json.size());
+  std::map<std::string, std::size_t> index;
+  Eigen::AlignedBox3d bounds;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const std::string context = fmt::format("{}: assembly.parts[{}]", file, i);
+    VerifyPart& p = parts[i];
+    p.id = String(Field(parts_json[i], "id", context), context + ".id");
+    ASSEMBLE_INPUT_UNLESS(index.emplace(p.id, i).second, "{}: duplicate part id \"{}\"", context,
+                          p.id);
+    const std::filesystem::path mesh_path =
+        plan_json.parent_path() / String(Field(parts_json[i], "mesh", context), context + ".mesh");
+    p.mesh = io::ReadMesh(mesh_path);
+    p.collision = std::make_unique<geometry::CollisionMesh>(p.mesh);
+    p.probes = geometry::PenetrationProbes(p.mesh, options.probes_per_part, i + 1);
+    p.X_WP = io::internal::PoseFromJson(Field(parts_json[i], "assembled_pose", context),
+                                        context + ".assembled_pose");
+    if (parts_json[i].contains("resting_pose")) {
+      p.X_WP_rest =
+          io::internal::PoseFromJson(parts_json[i]["resting_pose"], context + ".resting_pose");
+    }
+    p.center = p.mesh.Bounds().center();
+    for (const Vector3d& v : p.mesh.vertices) p.radius = std::max(p.radius, (v - p.center).norm());
+    for (const Vector3d& v : p.mesh.vertices) bounds.extend(p.X_WP * v);
+  }
+  const double diagonal = bounds.diagonal().norm();
+  report.tolerance = options.penetration_tolerance_relative * diagonal;
+  const double tolerance = report.tolerance;
+  double table = std::numeric_limits<double>::infinity();
+  for (const VerifyPart& p : parts) table = std::min(table, LowestAlong(p.mesh, p.X_WP, up));
+
+  // Overlap the blueprint itself has between two parts (allowed on top of the tolerance).
+  std::map<std::pair<std::size_t, std::size_t>, double> blueprint_overlap;
+  auto overlap = [&](std::size_t a, std::size_t b) {
+    const auto key = std::minmax(a, b);
+    auto it = blueprint_overlap.find(key);
+    if (it == blueprint_overlap.end()) {
+      const double depth = geometry::MeshPenetrationDepth(
+          *parts[a].collision, parts[a].probes, parts[a].X_WP, *parts[b].collision, parts[b].probes,
+          parts[b].X_WP, 0.0);
+      it = blueprint_overlap.emplace(key, depth).first;
+    }
+    return it->second;
+  };
+
+  // ---- the gripper (for finger checks) ----
+  std::optional<contact::Gripper> gripper;
+  if (plan.contains("gripper")) {
+    gripper = contact::ResolveGripper(
+        contact::ParseGripperJson(plan["gripper"].dump(), file + ": gripper"), diagonal);
+  }
+
+  // ---- sequence ----
+  const json& sequence_json = Field(plan, "sequence", file);
+  ASSEMBLE_INPUT_UNLESS(sequence_json.is_array(), "{}: \"sequence\" must be an array", file);
+  std::vector<std::size_t> sequence;
+  std::set<std::size_t> seen;
+  for (std::size_t k = 0; k < sequence_json.size(); ++k) {
+    const std::string id = String(sequence_json[k], fmt::format("{}: sequence[{}]", file, k));
+    const auto it = index.find(id);
+    if (it == index.end()) {
+      violation(-1, -1, fmt::format("sequence[{}] names \"{}\", which is not a part", k, id));
+      continue;
+    }
+    if (!seen.insert(it->second).second) {
+      violation(-1, -1, fmt::format("sequence[{}]: part \"{}\" appears twice", k, id));
+    }
+    sequence.push_back(it->second);
+  }
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (!seen.count(i)) violation(-1, -1, fmt::format("part \"{}\" is not in the sequence", parts[i].id));
+  }
+
+  // ---- steps ----
+  const json& steps = Field(plan, "steps", file);
+  ASSEMBLE_INPUT_UNLESS(steps.is_array(), "{}: \"steps\" must be an array", file);
+  report.steps = steps.size();
+  if (steps.size() != sequence.size()) {
+    violation(-1, -1, fmt::format("{} steps for a sequence of {} parts", steps.size(), sequence.size()));
+  }
+  const double pose_tolerance = options.pose_tolerance_relative * diagonal;
+  const double interpolation_step = options.interpolation_step_relative * diagonal;
+  const double surface_tolerance = options.surface_tolerance_relative * diagonal;
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    const int s = static_cast<int>(k);
+    const std::string context = fmt::format("{}: steps[{}]", file, k);
+    const json& step = steps[k];
+    const std::string id = String(Field(step, "part", context), context + ".part");
+    const auto found = index.find(id);
+    if (found == index.end()) {
+      violation(s, -1, fmt::format("names \"{}\", which is not a part", id));
+      continue;
+    }
+    const std::size_t p = found->second;
+    const VerifyPart& part = parts[p];
+    if (k < sequence.size() && sequence[k] != p) {
+      violation(s, -1, fmt::format("moves \"{}\" but the sequence says \"{}\"", id, parts[sequence[k]].id));
+    }
+    // Statics: exactly the parts assembled before this step.
+    std::set<std::size_t> statics;
+    for (const json& q : Field(step, "static", context)) {
+      const std::string qid = String(q, context + ".static");
+      const auto it = index.find(qid);
+      if (it == index.end()) {
+        violation(s, -1, fmt::format("static part \"{}\" is not a part", qid));
+      } else {
+        statics.insert(it->second);
+      }
+    }
+    std::set<std::size_t> before(sequence.begin(), sequence.begin() + static_cast<long>(std::min(k, sequence.size())));
+    if (statics != before) {
+      violation(s, -1, "its static parts are not exactly the parts assembled before it");
+    }
+    // Path endpoints.
+    std::vector<Isometry3d> path;
+    const json& path_json = Field(step, "path", context);
+    ASSEMBLE_INPUT_UNLESS(path_json.is_array(), "{}.path must be an array", context);
+    for (std::size_t i = 0; i < path_json.size(); ++i) {
+      path.push_back(io::internal::PoseFromJson(path_json[i], fmt::format("{}.path[{}]", context, i)));
+    }
+    if (path.empty()) {
+      violation(s, -1, "the path is empty");
+      continue;
+    }
+    auto same = [&](const Isometry3d& a, const Isometry3d& b) {
+      return (a.translation() - b.translation()).norm() <= pose_tolerance &&
+             Angle(a, b) <= options.pose_tolerance_angle;
+    };
+    if (!part.X_WP_rest) {
+      violation(s, 0, fmt::format("part \"{}\" has no resting pose", id));
+    } else if (!same(path.front(), *part.X_WP_rest)) {
+      violation(s, 0, "the path does not start at the part's resting pose");
+    }
+    if (!same(path.back(), part.X_WP)) {
+      violation(s, static_cast<int>(path.size()) - 1,
+                "the path does not end at the part's assembled pose");
+    }
+
+    // Contact.
+    const json contact = step.value("contact", json::object());
+    const std::string kind = contact.value("kind", "none");
+    const double mu = contact.value("mu", 0.2);
+    std::unique_ptr<geometry::CollisionMesh> tool;  // the gripper or pusher, part frame
+    geometry::TriangleMesh tool_mesh;
+    auto on_surface = [&](const Vector3d& point, const char* what) {
+      const double d = geometry::PointToSurfaceDistance(*part.collision, point);
+      if (d > surface_tolerance) {
+        violation(s, -1, fmt::format("{} is {:.4g} from the part's surface (tolerance {:.3g})",
+                                     what, d, surface_tolerance));
+      }
+    };
+    if (kind == "grasp") {
+      const json& points = Field(contact, "points", context + ".contact");
+      const json& normals = Field(contact, "normals", context + ".contact");
+      ASSEMBLE_INPUT_UNLESS(points.is_array() && points.size() == 2 && normals.is_array() &&
+                                normals.size() == 2,
+                            "{}.contact: a grasp needs two points and two normals", context);
+      contact::GraspPair pair;
+      for (int c = 0; c < 2; ++c) {
+        pair.points[c] = io::internal::Vector3FromJson(points[c], context + ".contact.points");
+        pair.normals[c] =
+            io::internal::Vector3FromJson(normals[c], context + ".contact.normals").normalized();
+        on_surface(pair.points[c], c == 0 ? "grasp point 0" : "grasp point 1");
+      }
+      pair.width = (pair.points[1] - pair.points[0]).norm();
+      if (!InCone(pair.points[1] - pair.points[0], pair.normals[0], mu) ||
+          !InCone(pair.points[0] - pair.points[1], pair.normals[1], mu)) {
+        violation(s, -1, fmt::format("the grasp's closing line leaves a friction cone (μ = {:g})", mu));
+      }
+      if (gripper && contact.contains("gripper_pose")) {
+        const Isometry3d X_PG =
+            io::internal::PoseFromJson(contact["gripper_pose"], context + ".contact.gripper_pose");
+        tool_mesh = contact::GripperMesh(pair, X_PG, *gripper);
+        tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
+      } else {
+        violation(s, -1, "a grasp without the plan's \"gripper\" and a \"gripper_pose\": the "
+                         "fingers cannot be checked");
+      }
+    } else if (kind == "push") {
+      const Vector3d point = io::internal::Vector3FromJson(Field(contact, "point", context + ".contact"),
+                                                           context + ".contact.point");
+      const Vector3d normal = io::internal::Vector3FromJson(Field(contact, "normal", context + ".contact"),
+                                                            context + ".contact.normal");
+      const Vector3d force = io::internal::Vector3FromJson(Field(contact, "force", context + ".contact"),
+                                                           context + ".contact.force");
+      on_surface(point, "the push point");
+      if (!(force.norm() > 0) || !InCone(force, normal, mu)) {
+        violation(s, -1, fmt::format("the push force is not inside the friction cone (μ = {:g}) "
+                                     "pushing inward", mu));
+      }
+      if (gripper) {
+        tool_mesh = contact::PusherShape(*gripper).Transformed(
+            contact::PusherPose(point, normal.normalized(), *gripper));
+        tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
+      }
+    } else if (kind != "none") {
+      violation(s, -1, fmt::format("unknown contact kind \"{}\"", kind));
+    }
+
+    // The path, interpolated: the part (and the tool) against the statics and the table.
+    bool reported_penetration = false, reported_table = false, reported_tool = false;
+    for (std::size_t i = 0; i + 1 < path.size() || i == 0; ++i) {
+      const Isometry3d& a = path[i];
+      const Isometry3d& b = path[std::min(i + 1, path.size() - 1)];
+      const double travel = (b * part.center - a * part.center).norm() + Angle(a, b) * part.radius;
+      const int pieces = std::max(1, static_cast<int>(std::ceil(travel / interpolation_step)));
+      for (int j = (i == 0 ? 0 : 1); j <= pieces; ++j) {
+        const Isometry3d X = Lerp(a, b, static_cast<double>(j) / pieces);
+        ++report.poses_checked;
+        const int pose = static_cast<int>(j == pieces && i + 1 < path.size() ? i + 1 : i);
+        if (!reported_table && LowestAlong(part.mesh, X, up) < table - tolerance) {
+          violation(s, pose, fmt::format("the part goes {:.4g} below the table",
+                                         table - LowestAlong(part.mesh, X, up)));
+          reported_table = true;
+        }
+        for (std::size_t q : statics) {
+          if (!reported_penetration) {
+            const double depth = geometry::MeshPenetrationDepth(
+                *part.collision, part.probes, X, *parts[q].collision, parts[q].probes,
+                parts[q].X_WP, tolerance + overlap(p, q));
+            if (depth > tolerance + overlap(p, q)) {
+              violation(s, pose, fmt::format("the part penetrates \"{}\" by {:.4g} (allowed {:.3g})",
+                                             parts[q].id, depth, tolerance + overlap(p, q)));
+              reported_penetration = true;
+            }
+          }
+          if (tool && !reported_tool) {
+            geometry::CollisionRequest request;
+            request.compute_contacts = false;
+            if (geometry::Collide(*tool, X, *parts[q].collision, parts[q].X_WP, request).collides) {
+              violation(s, pose, fmt::format("the {} hits \"{}\"",
+                                             kind == "grasp" ? "gripper" : "pusher", parts[q].id));
+              reported_tool = true;
+            }
+          }
+        }
+        if (tool && !reported_tool && LowestAlong(tool_mesh, X, up) < table - tolerance) {
+          violation(s, pose, fmt::format("the {} goes below the table",
+                                         kind == "grasp" ? "gripper" : "pusher"));
+          reported_tool = true;
+        }
+      }
+      if (path.size() == 1) break;
+    }
+  }
+  return report;
+}
+
+}  // namespace assemble::plan

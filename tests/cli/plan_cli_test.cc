@@ -1,0 +1,103 @@
+// `assemble plan` and `assemble verify` end to end: every plan the planner writes must pass the
+// independent check.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/test_util.h"
+
+namespace assemble {
+namespace {
+
+using testing::CommandResult;
+using testing::RunCommand;
+
+std::string Assemble(const std::string& args) { return std::string(ASSEMBLE_BINARY) + " " + args; }
+
+// Plans `assembly` into `out`, then verifies it; returns the plan's JSON.
+nlohmann::json PlanAndVerify(const std::filesystem::path& assembly, const std::filesystem::path& out) {
+  const CommandResult plan = RunCommand(Assemble("plan " + assembly.string() + " -o " + out.string()));
+  EXPECT_EQ(plan.exit_code, 0) << plan.out << plan.err;
+  EXPECT_NE(plan.out.find("step  part"), std::string::npos) << plan.out;  // the step table
+  EXPECT_NE(plan.out.find("time       sequence"), std::string::npos) << plan.out;
+  for (const char* name : {"plan.json", "index.html", "plan-data.js", "three.min.js"}) {
+    EXPECT_TRUE(std::filesystem::exists(out / name)) << name;
+  }
+  const CommandResult verify = RunCommand(Assemble("verify " + (out / "plan.json").string()));
+  EXPECT_EQ(verify.exit_code, 0) << verify.out << verify.err;
+  EXPECT_NE(verify.out.find("0 violations"), std::string::npos) << verify.out;
+  std::ifstream in(out / "plan.json");
+  return nlohmann::json::parse(in);
+}
+
+TEST(PlanCliTest, PlansTheBundledExampleAndItVerifies) {
+  // ASSEMBLE_PLAN_FIXTURE: where to leave the plan for the browser test (viewer_browser_beam).
+  const char* fixture = std::getenv("ASSEMBLE_PLAN_FIXTURE");
+  const testing::TempDir dir;
+  const std::filesystem::path out = fixture != nullptr ? std::filesystem::path(fixture) : dir.path();
+  const nlohmann::json plan = PlanAndVerify(testing::SourceDir() / "examples" / "beam", out);
+  EXPECT_EQ(plan["format"], "assemble-plan/1");
+  EXPECT_EQ(plan["sequence"].size(), 5u);
+  EXPECT_EQ(plan["steps"].size(), 5u);
+  EXPECT_TRUE(plan.contains("gripper"));
+  for (const auto& step : plan["steps"]) EXPECT_NE(step["contact"]["kind"], "none") << step["part"];
+}
+
+TEST(PlanCliTest, VerifyReportsAViolationWithItsStepAndExitsOne) {
+  const testing::TempDir dir;
+  PlanAndVerify(testing::SourceDir() / "examples" / "beam", dir.path());
+  std::ifstream in(dir / "plan.json");
+  nlohmann::json plan = nlohmann::json::parse(in);
+  in.close();
+  // Move the last step's final pose: it no longer ends at the assembled pose.
+  plan["steps"][4]["path"].back()[2][3] = plan["steps"][4]["path"].back()[2][3].get<double>() + 5;
+  std::ofstream(dir / "plan.json") << plan.dump();
+  const CommandResult verify = RunCommand(Assemble("verify " + (dir / "plan.json").string()));
+  EXPECT_EQ(verify.exit_code, 1) << verify.out;
+  EXPECT_NE(verify.out.find("violation  step 5, pose"), std::string::npos) << verify.out;
+  EXPECT_NE(verify.out.find("assembled pose"), std::string::npos) << verify.out;
+}
+
+TEST(PlanCliTest, BadInputIsOneLineAndExitTwo) {
+  const testing::TempDir dir;
+  const CommandResult missing = RunCommand(Assemble("plan " + (dir / "nothing").string()));
+  EXPECT_EQ(missing.exit_code, 2) << missing.err;
+  EXPECT_EQ(missing.err.rfind("error: ", 0), 0u) << missing.err;
+  const CommandResult verify = RunCommand(Assemble("verify " + (dir / "nothing.json").string()));
+  EXPECT_EQ(verify.exit_code, 2) << verify.err;
+  EXPECT_NE(verify.err.find("nothing.json"), std::string::npos) << verify.err;
+  std::ofstream(dir / "g.json") << R"({"max_opening": -1})";
+  const CommandResult gripper = RunCommand(
+      Assemble("plan " + (testing::SourceDir() / "examples" / "beam").string() + " -o " +
+               (dir / "out").string() + " --gripper " + (dir / "g.json").string()));
+  EXPECT_EQ(gripper.exit_code, 2) << gripper.err;
+  EXPECT_NE(gripper.err.find("g.json"), std::string::npos) << gripper.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "plan.json"));
+}
+
+// Every shared assembly: a complete plan that verifies (slow: minutes in all).
+class RealPlanTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RealPlanTest, PlansAndVerifies) {
+  const std::filesystem::path folder = std::filesystem::path(ASSEMBLE_ASSEMBLIES_DIR) / GetParam();
+  if (!std::filesystem::exists(folder)) {
+    GTEST_SKIP() << folder << " not found (set -DASSEMBLE_ASSEMBLIES_DIR)";
+  }
+  const testing::TempDir dir;
+  PlanAndVerify(folder, dir.path());
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
+                         ::testing::Values("factory/round_peg_16mm_loose", "industreal/gears_4part",
+                                           "fabrica/car", "ikea_furniture/chair_agne_0010"),
+                         [](const auto& param_info) {
+                           std::string name = param_info.param;
+                           for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           return name;
+                         });
+
+}  // namespace
+}  // namespace assemble

@@ -1,0 +1,250 @@
+#include "assemble/contact/contact_planner.h"
+
+#include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+
+#include "assemble/contact/grasp.h"
+#include "assemble/geometry/collision.h"
+#include "tests/contact/contact_test_util.h"
+
+namespace assemble::contact {
+namespace {
+
+using testing::Box;
+using testing::StraightMotion;
+
+geometry::CollisionRequest NoContacts() {
+  geometry::CollisionRequest request;
+  request.compute_contacts = false;
+  return request;
+}
+
+// Independent check of a chosen grasp: its gripper, rebuilt from the result, against an obstacle
+// at 4x finer steps than the planner uses.
+bool GripperHitsAlong(const ContactResult& r, const ContactPlanner& planner,
+                      const std::vector<Eigen::Isometry3d>& motion,
+                      const geometry::CollisionMesh& obstacle) {
+  GraspPair pair;
+  pair.points = {r.points_P[0], r.points_P[1]};
+  pair.normals = {r.normals_P[0], r.normals_P[1]};
+  pair.width = r.width;
+  const geometry::CollisionMesh gripper(GripperMesh(pair, r.X_PG, planner.gripper()));
+  for (const Eigen::Isometry3d& X : DensifyMotion(motion, r.motion_step / 4, 20)) {
+    if (geometry::Collide(gripper, X, obstacle, Eigen::Isometry3d::Identity(), NoContacts())
+            .collides)
+      return true;
+  }
+  return false;
+}
+
+void ExpectSame(const ContactResult& a, const ContactResult& b) {
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_EQ(a.reason, b.reason);
+  ASSERT_EQ(a.points_P.size(), b.points_P.size());
+  for (std::size_t i = 0; i < a.points_P.size(); ++i) EXPECT_EQ(a.points_P[i], b.points_P[i]);
+  EXPECT_EQ(a.quality, b.quality);
+  EXPECT_EQ(a.force_P, b.force_P);
+  EXPECT_TRUE(a.X_PG.isApprox(b.X_PG, 0));
+  EXPECT_EQ(a.grasps_tried, b.grasps_tried);
+  EXPECT_EQ(a.pushes_tried, b.pushes_tried);
+}
+
+// A peg (radius 0.45, z in [-0.5, 1.5], centre of mass at the plate's top) in a 4 x 4 x 1 plate
+// with a hole of radius 0.5 (z in [-0.5, 0.5]); the peg leaves upwards.
+class PegInHoleTest : public ::testing::Test {
+ protected:
+  PegInHoleTest()
+      : assembly_(testing::MakeAssembly(
+            {{"plate", geometry::MakePlateWithHole({4, 4, 1}, 0.5, 32)},
+             {"peg",
+              geometry::MakeCylinder(0.45, 2, 32).Transformed(testing::Translation(0, 0, 0.5))}})),
+        planner_(ContactOptions{}, 6.0) {}
+
+  ContactQuery Query(std::vector<Eigen::Isometry3d> motion) const {
+    ContactQuery q;
+    q.part = &assembly_.geometry(1);
+    q.motion_W = std::move(motion);
+    q.obstacles = {{&assembly_.geometry(0).collision_mesh(), Eigen::Isometry3d::Identity()}};
+    q.table_height = -0.5;
+    return q;
+  }
+
+  geometry::Assembly assembly_;
+  ContactPlanner planner_;
+};
+
+TEST_F(PegInHoleTest, GraspsThePegAboveThePlate) {
+  const std::vector<Eigen::Isometry3d> up = StraightMotion({0, 0, 2.5});
+  const ContactResult r = planner_.Plan(Query(up));
+  ASSERT_EQ(r.status, ContactStatus::kGrasp) << r.reason;
+  EXPECT_GT(r.quality, 0);
+  ASSERT_EQ(r.points_W.size(), 2u);
+  // Both pads (half a pad height around each contact) are above the plate's top.
+  const double pad_half = planner_.gripper().pad_height / 2;
+  for (const Eigen::Vector3d& p : r.points_W) EXPECT_GT(p.z() - pad_half, 0.5);
+  // The better-ranked grasps near the centre of mass put the fingers in the hole: rejected at
+  // the start, before the motion even begins.
+  EXPECT_GT(r.grasps_hit_start, 0u);
+  EXPECT_GT(r.grasps_tried, r.grasps_hit_start);
+  EXPECT_FALSE(GripperHitsAlong(r, planner_, up, assembly_.geometry(0).collision_mesh()));
+  EXPECT_GT(r.motion_poses, up.size());
+}
+
+TEST_F(PegInHoleTest, AGraspThatMeetsThePlateLaterIsRejected) {
+  // The peg leaves downwards, through the hole: fingers holding its top (the grasps that are
+  // free at the start) would be dragged into the plate.
+  ContactQuery q = Query(StraightMotion({0, 0, -2.5}));
+  q.table_height.reset();  // the plate is on a stand: no table under it
+  const ContactResult r = planner_.Plan(q);
+  EXPECT_NE(r.status, ContactStatus::kGrasp);
+  EXPECT_GT(r.grasps_hit_motion, 0u);
+  EXPECT_EQ(r.grasps_tried,
+            r.grasps_hit_part + r.grasps_hit_table + r.grasps_hit_start + r.grasps_hit_motion);
+  if (r.status == ContactStatus::kNone) {
+    EXPECT_NE(r.reason.find("every grasp collides"), std::string::npos);
+  }
+}
+
+TEST(ContactPlannerTest, AGraspIsRejectedWhenAFingerHitsANeighbourMidMotion) {
+  // A cube slides +x on the table under a bar; grasps from above hit the bar half-way (not at the
+  // start), so the planner takes one from the side.
+  const geometry::Assembly assembly =
+      testing::MakeAssembly({{"cube", Box({-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5})},
+                             {"bar", Box({1.5, -3, 0.7}, {2.0, 3, 3})}});
+  ContactPlanner planner(ContactOptions{}, 4.0);
+  ContactQuery q;
+  q.part = &assembly.geometry(0);
+  q.motion_W = StraightMotion({3.5, 0, 0});
+  q.obstacles = {{&assembly.geometry(1).collision_mesh(), Eigen::Isometry3d::Identity()}};
+  q.table_height = -0.5;
+  const ContactResult r = planner.Plan(q);
+  ASSERT_EQ(r.status, ContactStatus::kGrasp) << r.reason;
+  EXPECT_GT(r.grasps_hit_motion, 0u);
+  EXPECT_LT(std::abs(r.approach_W.z()), 0.5) << "a grasp from above passed under the bar";
+  EXPECT_FALSE(GripperHitsAlong(r, planner, q.motion_W, assembly.geometry(1).collision_mesh()));
+  // Without the bar the first candidate, from above, is taken.
+  q.obstacles.clear();
+  const ContactResult free = planner.Plan(q);
+  ASSERT_EQ(free.status, ContactStatus::kGrasp);
+  EXPECT_LT(free.approach_W.z(), -0.9);
+  EXPECT_EQ(free.grasps_tried, 1u);
+}
+
+TEST(ContactPlannerTest, TheTableRejectsGraspsReachingBelowIt) {
+  // A 2 x 2 x 0.1 tile lying on the table: its only pairs across the opening are top–bottom and
+  // side-to-side with pads reaching below the table. Pulled up it may still be grasped (bottom
+  // finger under the table? no: rejected), so every grasp fails on the table.
+  const geometry::Assembly assembly =
+      testing::MakeAssembly({{"tile", Box({-1, -1, -0.05}, {1, 1, 0.05})}});
+  ContactOptions options;
+  options.allow_push = false;
+  ContactPlanner planner(options, 6.0);
+  ContactQuery q;
+  q.part = &assembly.geometry(0);
+  q.motion_W = StraightMotion({0.5, 0, 0});
+  q.table_height = -0.05;
+  const ContactResult r = planner.Plan(q);
+  EXPECT_EQ(r.status, ContactStatus::kNone);
+  EXPECT_GT(r.grasp_pairs, 0u);
+  EXPECT_EQ(r.grasps_hit_table + r.grasps_hit_part, r.grasps_tried);
+  EXPECT_GT(r.grasps_hit_table, 0u);
+  EXPECT_NE(r.reason.find("every grasp collides along the motion"), std::string::npos);
+  // A motion through the table is refused before any grasp is tried.
+  q.motion_W = StraightMotion({0, 0, -0.5});
+  const ContactResult down = planner.Plan(q);
+  EXPECT_EQ(down.status, ContactStatus::kNone);
+  EXPECT_EQ(down.grasps_tried, 0u);
+  EXPECT_NE(down.reason.find("takes the part itself 0.5 below the table"), std::string::npos)
+      << down.reason;
+  q.motion_W = StraightMotion({0.5, 0, 0});
+  // With the table 1 unit lower the tile can be held.
+  q.table_height = -1.05;
+  EXPECT_EQ(planner.Plan(q).status, ContactStatus::kGrasp);
+}
+
+TEST(ContactPlannerTest, PushesABoxTooWideToGraspFromBehind) {
+  // No width fits the opening: push along +x on the table, from the -x face.
+  const geometry::Assembly assembly =
+      testing::MakeAssembly({{"box", Box({-0.5, -0.5, -0.25}, {0.5, 0.5, 0.25})}});
+  ContactOptions options;
+  options.gripper.max_opening = 0.3;
+  ContactPlanner planner(options, 4.0);
+  ContactQuery q;
+  q.part = &assembly.geometry(0);
+  q.motion_W = StraightMotion({2, 0, 0});
+  q.table_height = -0.25;
+  const ContactResult r = planner.Plan(q);
+  ASSERT_EQ(r.status, ContactStatus::kPush) << r.reason;
+  EXPECT_EQ(r.grasp_pairs, 0u);
+  ASSERT_EQ(r.points_W.size(), 1u);
+  EXPECT_NEAR(r.points_W[0].x(), -0.5, 1e-9);  // on the -x face
+  EXPECT_TRUE(r.normals_W[0].isApprox(Eigen::Vector3d(-1, 0, 0), 1e-9));
+  EXPECT_LT(r.quality, options.max_push_residual);
+  EXPECT_GT(r.force_W.x(), 0);      // pushes along the motion
+  const double fn = r.force_W.x();  // inside the cone about +x
+  EXPECT_LE(r.force_W.tail<2>().norm(), 0.2 * fn + 1e-9);
+  EXPECT_NEAR(r.force_W.norm(), assembly.geometry(0).mass_properties().volume, 0.2 * fn);
+  // Near the centre of mass's line: small offset in y and z.
+  EXPECT_LT(std::hypot(r.points_W[0].y(), r.points_W[0].z()), 0.1);
+  // Pulled back along -x, the push comes from the +x face.
+  q.motion_W = StraightMotion({-2, 0, 0});
+  const ContactResult back = planner.Plan(q);
+  ASSERT_EQ(back.status, ContactStatus::kPush);
+  EXPECT_NEAR(back.points_W[0].x(), 0.5, 1e-9);
+}
+
+TEST(ContactPlannerTest, ABlockedPushSaysWhy) {
+  // The same box against a wall at its -x face: nowhere to put the pusher.
+  const geometry::Assembly assembly =
+      testing::MakeAssembly({{"box", Box({-0.5, -0.5, -0.25}, {0.5, 0.5, 0.25})},
+                             {"wall", Box({-1.5, -3, -0.25}, {-0.5, 3, 3})}});
+  ContactOptions options;
+  options.gripper.max_opening = 0.3;
+  ContactPlanner planner(options, 4.0);
+  ContactQuery q;
+  q.part = &assembly.geometry(0);
+  q.motion_W = StraightMotion({2, 0, 0});
+  q.obstacles = {{&assembly.geometry(1).collision_mesh(), Eigen::Isometry3d::Identity()}};
+  q.table_height = -0.25;
+  const ContactResult r = planner.Plan(q);
+  EXPECT_EQ(r.status, ContactStatus::kNone);
+  EXPECT_NE(r.reason.find("no antipodal pair within the opening"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("every push point within the residual collides"), std::string::npos)
+      << r.reason;
+  EXPECT_GT(r.pushes_rejected, 0u);
+  // A motion that does not move has no push.
+  q.motion_W = {Eigen::Isometry3d::Identity()};
+  EXPECT_NE(planner.Plan(q).reason.find("does not move"), std::string::npos);
+}
+
+TEST_F(PegInHoleTest, SameSeedSameAnswerAndThreadSafe) {
+  const ContactQuery q = Query(StraightMotion({0, 0, 2.5}));
+  const ContactResult serial = planner_.Plan(q);
+  ContactPlanner other(ContactOptions{}, 6.0);  // fresh models
+  ExpectSame(other.Plan(q), serial);
+  // Many threads at once on a third planner whose model is built by whichever thread comes
+  // first.
+  ContactPlanner shared(ContactOptions{}, 6.0);
+  std::vector<ContactResult> results(16);
+  tbb::parallel_for(std::size_t{0}, results.size(),
+                    [&](std::size_t i) { results[i] = shared.Plan(q); });
+  for (const ContactResult& r : results) ExpectSame(r, serial);
+}
+
+TEST(DensifyMotionTest, StepsBoundTheTravel) {
+  Eigen::Isometry3d end(Eigen::Translation3d(1, 0, 0));
+  end.rotate(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()));
+  const std::vector<Eigen::Isometry3d> poses =
+      DensifyMotion({Eigen::Isometry3d::Identity(), end}, 0.05, 2);
+  ASSERT_GE(poses.size(), 3u);
+  EXPECT_TRUE(poses.front().isApprox(Eigen::Isometry3d::Identity()));
+  EXPECT_TRUE(poses.back().isApprox(end));
+  const Eigen::Vector3d p(2, 0, 0);  // a point at the radius
+  for (std::size_t k = 1; k < poses.size(); ++k)
+    EXPECT_LE((poses[k] * p - poses[k - 1] * p).norm(), 0.05 + 1e-12);
+}
+
+}  // namespace
+}  // namespace assemble::contact

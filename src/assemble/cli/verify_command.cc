@@ -19,7 +19,7 @@ Runner AddVerifyCommand(CLI::App& app) {
       "1 with every violation listed when it does not.");
   cmd->add_option("plan", args->plan, "plan.json")->required();
   cmd->add_option("--tolerance", args->options.penetration_tolerance_relative,
-                  "Penetration allowed, fraction of the assembly diagonal (default 0.002)");
+                  "Penetration allowed, fraction of the assembly diagonal (default 0.004)");
   cmd->add_option("--step", args->options.interpolation_step_relative,
                   "Interpolation step, fraction of the assembly diagonal (default 0.002)");
   return [args]() {

@@ -17,6 +17,7 @@ using Bvh = fcl::BVHModel<fcl::OBBRSSd>;
 struct CollisionMesh::Impl {
   std::shared_ptr<Bvh> bvh;
   TriangleMesh mesh;
+  Eigen::AlignedBox3d bounds;  // of the mesh, kept: recomputing it is O(vertices) per query
 };
 
 CollisionMesh::CollisionMesh(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
@@ -32,6 +33,7 @@ CollisionMesh::CollisionMesh(const TriangleMesh& mesh) : impl_(std::make_unique<
   impl_->bvh->addSubModel(mesh.vertices, triangles);
   impl_->bvh->endModel();
   impl_->bvh->computeLocalAABB();
+  impl_->bounds = mesh.Bounds();
 }
 
 CollisionMesh::~CollisionMesh() = default;
@@ -98,13 +100,14 @@ DistanceResult Distance(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
 double PointToSurfaceDistance(const CollisionMesh& mesh, const Eigen::Vector3d& p_M) {
   if (mesh.num_faces() == 0) return 0;
   // A sphere of negligible radius stands in for the point (FCL has no point geometry).
-  const double radius = 1e-9 * std::max(mesh.mesh().Diagonal(), 1e-300);
-  const fcl::CollisionObjectd point(std::make_shared<fcl::Sphered>(radius),
-                                    ToFcl(Eigen::Isometry3d(Eigen::Translation3d(p_M))));
-  const fcl::CollisionObjectd surface(mesh.impl().bvh, fcl::Transform3d::Identity());
+  const double radius = 1e-9 * std::max(mesh.impl().bounds.diagonal().norm(), 1e-300);
+  const fcl::Sphered point(radius);
   fcl::DistanceRequestd request;
   fcl::DistanceResultd result;
-  fcl::distance(&point, &surface, request, result);
+  // The geometry-and-transform overload (no CollisionObject: it would recompute the BVH's local
+  // AABB over every vertex, O(vertices) per query).
+  fcl::distance(&point, ToFcl(Eigen::Isometry3d(Eigen::Translation3d(p_M))), mesh.impl().bvh.get(),
+                fcl::Transform3d::Identity(), request, result);
   return std::max(0.0, result.min_distance) + radius;
 }
 
@@ -112,15 +115,15 @@ bool OneContainsTheOther(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
                          const CollisionMesh& b, const Eigen::Isometry3d& X_WB) {
   if (a.num_faces() == 0 || b.num_faces() == 0) return false;
   // Containment needs overlapping world bounds; skip the O(faces) winding numbers otherwise.
-  auto world_bounds = [](const TriangleMesh& mesh, const Eigen::Isometry3d& X) {
-    const Eigen::AlignedBox3d local = mesh.Bounds();
+  auto world_bounds = [](const CollisionMesh& mesh, const Eigen::Isometry3d& X) {
+    const Eigen::AlignedBox3d& local = mesh.impl().bounds;
     Eigen::AlignedBox3d world;
     for (int corner = 0; corner < 8; ++corner) {
       world.extend(X * local.corner(static_cast<Eigen::AlignedBox3d::CornerType>(corner)));
     }
     return world;
   };
-  if (!world_bounds(a.mesh(), X_WA).intersects(world_bounds(b.mesh(), X_WB))) return false;
+  if (!world_bounds(a, X_WA).intersects(world_bounds(b, X_WB))) return false;
   const Eigen::Isometry3d X_BA = X_WB.inverse() * X_WA;
   const Eigen::Vector3d& a0 = a.mesh().vertices[a.mesh().faces[0][0]];
   if (WindingNumber(b.mesh(), X_BA * a0) > 0.5) return true;

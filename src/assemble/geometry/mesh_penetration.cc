@@ -8,44 +8,63 @@
 namespace assemble::geometry {
 
 std::vector<Eigen::Vector3d> PenetrationProbes(const TriangleMesh& mesh, std::size_t samples,
-                                               std::uint64_t seed) {
-  std::vector<Eigen::Vector3d> probes = mesh.vertices;
+                                               std::uint64_t seed, std::size_t max_vertices) {
+  std::vector<Eigen::Vector3d> probes;
+  const std::size_t n = mesh.num_vertices();
+  if (n <= max_vertices) {
+    probes = mesh.vertices;
+  } else {
+    for (std::size_t k = 0; k < max_vertices; ++k) probes.push_back(mesh.vertices[k * n / max_vertices]);
+  }
   const SurfaceSamples uniform = SampleSurfaceUniform(mesh, samples, seed);
   probes.insert(probes.end(), uniform.points.begin(), uniform.points.end());
   return probes;
 }
 
+PenetrationBody MakePenetrationBody(const CollisionMesh& mesh, std::size_t samples,
+                                    std::uint64_t seed) {
+  PenetrationBody body;
+  body.mesh = &mesh;
+  body.probes = PenetrationProbes(mesh.mesh(), samples, seed);
+  body.bounds = mesh.mesh().Bounds();
+  return body;
+}
+
 namespace {
 
-// Deepest probe of M (posed X_WM) inside F (posed X_WF), beyond `tolerance`.
-double OneWay(const std::vector<Eigen::Vector3d>& probes_m, const Eigen::Isometry3d& X_WM,
-              const CollisionMesh& f, const Eigen::Isometry3d& X_WF, double tolerance) {
+// Deepest probe of M (posed X_WM) inside F (posed X_WF), beyond `tolerance`; stops past
+// `stop_above`.
+double OneWay(const PenetrationBody& m, const Eigen::Isometry3d& X_WM, const PenetrationBody& f,
+              const Eigen::Isometry3d& X_WF, double tolerance, double stop_above) {
   const Eigen::Isometry3d X_FM = X_WF.inverse() * X_WM;
-  const Eigen::AlignedBox3d box = f.mesh().Bounds();
   double deepest = 0;
-  for (const Eigen::Vector3d& v : probes_m) {
+  for (const Eigen::Vector3d& v : m.probes) {
     const Eigen::Vector3d p = X_FM * v;
-    if (box.exteriorDistance(p) > 0) continue;
-    const double distance = PointToSurfaceDistance(f, p);
+    if (f.bounds.exteriorDistance(p) > 0) continue;
+    const double distance = PointToSurfaceDistance(*f.mesh, p);
     if (distance <= std::max(tolerance, deepest)) continue;
-    if (WindingNumber(f.mesh(), p) >= 0.5) deepest = distance;
+    if (WindingNumber(f.mesh->mesh(), p) >= 0.5) {
+      deepest = distance;
+      if (deepest > stop_above) break;
+    }
   }
   return deepest;
 }
 
 }  // namespace
 
-double MeshPenetrationDepth(const CollisionMesh& a, const std::vector<Eigen::Vector3d>& probes_a,
-                            const Eigen::Isometry3d& X_WA, const CollisionMesh& b,
-                            const std::vector<Eigen::Vector3d>& probes_b,
-                            const Eigen::Isometry3d& X_WB, double tolerance) {
+double MeshPenetrationDepth(const PenetrationBody& a, const Eigen::Isometry3d& X_WA,
+                            const PenetrationBody& b, const Eigen::Isometry3d& X_WB,
+                            double tolerance, double stop_above) {
   CollisionRequest request;
   request.compute_contacts = false;
-  if (!Collide(a, X_WA, b, X_WB, request).collides && !OneContainsTheOther(a, X_WA, b, X_WB)) {
+  if (!Collide(*a.mesh, X_WA, *b.mesh, X_WB, request).collides &&
+      !OneContainsTheOther(*a.mesh, X_WA, *b.mesh, X_WB)) {
     return 0;
   }
-  return std::max(OneWay(probes_a, X_WA, b, X_WB, tolerance),
-                  OneWay(probes_b, X_WB, a, X_WA, tolerance));
+  const double ab = OneWay(a, X_WA, b, X_WB, tolerance, stop_above);
+  if (ab > stop_above) return ab;
+  return std::max(ab, OneWay(b, X_WB, a, X_WA, tolerance, stop_above));
 }
 
 }  // namespace assemble::geometry

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -9,11 +10,23 @@
 
 namespace assemble::geometry {
 
-/// Points of a mesh (its frame) that MeshPenetrationDepth tests against the other mesh: every
-/// vertex plus `samples` area-uniform surface points (seeded), so that an edge crossing a face
-/// with no vertex inside is still seen.
+/// Points of a mesh (its frame) that MeshPenetrationDepth tests against the other mesh: its
+/// vertices (every one up to `max_vertices`, else that many evenly by index: corners of coarse
+/// meshes, without letting a 50k-vertex thread cost 50k distance queries per pose) plus `samples`
+/// area-uniform surface points (seeded), so that an edge crossing a face with no vertex inside is
+/// still seen.
 std::vector<Eigen::Vector3d> PenetrationProbes(const TriangleMesh& mesh, std::size_t samples,
-                                               std::uint64_t seed = 1);
+                                               std::uint64_t seed = 1,
+                                               std::size_t max_vertices = 2048);
+
+/// A mesh prepared for MeshPenetrationDepth: its BVH, probe points and bounds (its frame).
+struct PenetrationBody {
+  const CollisionMesh* mesh = nullptr;
+  std::vector<Eigen::Vector3d> probes;  ///< PenetrationProbes of the mesh
+  Eigen::AlignedBox3d bounds;
+};
+PenetrationBody MakePenetrationBody(const CollisionMesh& mesh, std::size_t samples,
+                                    std::uint64_t seed = 1);
 
 /// Deepest penetration of two posed meshes found at their probe points, from FCL and the
 /// generalised winding number only (independent of the signed distance fields the planner uses):
@@ -21,12 +34,13 @@ std::vector<Eigen::Vector3d> PenetrationProbes(const TriangleMesh& mesh, std::si
 /// distance) and inside it (winding number ≥ 0.5) penetrates by that distance. Probes within
 /// `tolerance` of the surface count as touching and are not tested for insideness, which keeps
 /// the check cheap along sliding contacts. 0 when the meshes are apart, touch, or overlap by at
-/// most `tolerance`. Cost: one FCL collision query; when the surfaces cross (or one may contain
-/// the other), one distance query per probe inside the other's bounding box and a winding
-/// number (O(faces)) per probe deeper than `tolerance`.
-double MeshPenetrationDepth(const CollisionMesh& a, const std::vector<Eigen::Vector3d>& probes_a,
-                            const Eigen::Isometry3d& X_WA, const CollisionMesh& b,
-                            const std::vector<Eigen::Vector3d>& probes_b,
-                            const Eigen::Isometry3d& X_WB, double tolerance);
+/// most `tolerance`. The search stops at the first probe deeper than `stop_above` (a caller that
+/// only asks "deeper than X?" gets a lower bound past X sooner). Cost: one FCL collision query;
+/// when the surfaces cross (or one may contain the other), one distance query per probe inside
+/// the other's bounds and a winding number (O(faces)) per probe deeper than `tolerance`.
+double MeshPenetrationDepth(const PenetrationBody& a, const Eigen::Isometry3d& X_WA,
+                            const PenetrationBody& b, const Eigen::Isometry3d& X_WB,
+                            double tolerance,
+                            double stop_above = std::numeric_limits<double>::infinity());
 
 }  // namespace assemble::geometry

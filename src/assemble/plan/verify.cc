@@ -32,7 +32,7 @@ struct VerifyPart {
   std::string id;
   geometry::TriangleMesh mesh;
   std::unique_ptr<geometry::CollisionMesh> collision;
-  std::vector<Vector3d> probes;
+  geometry::PenetrationBody body;
   Isometry3d X_WP = Isometry3d::Identity();
   std::optional<Isometry3d> X_WP_rest;
   Vector3d center = Vector3d::Zero();  // bounding-box centre, part frame
@@ -119,7 +119,7 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
         plan_json.parent_path() / String(Field(parts_json[i], "mesh", context), context + ".mesh");
     p.mesh = io::ReadMesh(mesh_path);
     p.collision = std::make_unique<geometry::CollisionMesh>(p.mesh);
-    p.probes = geometry::PenetrationProbes(p.mesh, options.probes_per_part, i + 1);
+    p.body = geometry::MakePenetrationBody(*p.collision, options.probes_per_part, i + 1);
     p.X_WP = io::internal::PoseFromJson(Field(parts_json[i], "assembled_pose", context),
                                         context + ".assembled_pose");
     if (parts_json[i].contains("resting_pose")) {
@@ -142,9 +142,10 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
     const auto key = std::minmax(a, b);
     auto it = blueprint_overlap.find(key);
     if (it == blueprint_overlap.end()) {
-      const double depth = geometry::MeshPenetrationDepth(
-          *parts[a].collision, parts[a].probes, parts[a].X_WP, *parts[b].collision, parts[b].probes,
-          parts[b].X_WP, 0.0);
+      // Overlaps within the tolerance do not matter (the tolerance covers them), and skipping
+      // them saves a winding number per touching probe.
+      const double depth = geometry::MeshPenetrationDepth(parts[a].body, parts[a].X_WP,
+                                                          parts[b].body, parts[b].X_WP, tolerance);
       it = blueprint_overlap.emplace(key, depth).first;
     }
     return it->second;
@@ -322,12 +323,13 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
         }
         for (std::size_t q : statics) {
           if (!reported_penetration) {
-            const double depth = geometry::MeshPenetrationDepth(
-                *part.collision, part.probes, X, *parts[q].collision, parts[q].probes,
-                parts[q].X_WP, tolerance + overlap(p, q));
-            if (depth > tolerance + overlap(p, q)) {
-              violation(s, pose, fmt::format("the part penetrates \"{}\" by {:.4g} (allowed {:.3g})",
-                                             parts[q].id, depth, tolerance + overlap(p, q)));
+            const double allowed = tolerance + overlap(p, q);
+            const double depth = geometry::MeshPenetrationDepth(part.body, X, parts[q].body,
+                                                                parts[q].X_WP, allowed, allowed);
+            if (depth > allowed) {
+              violation(s, pose, fmt::format("the part penetrates \"{}\" by {:.4g} or more "
+                                             "(allowed {:.3g})",
+                                             parts[q].id, depth, allowed));
               reported_penetration = true;
             }
           }

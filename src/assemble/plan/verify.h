@@ -13,7 +13,10 @@ struct VerifyOptions {
   /// Penetration allowed into a static part or the table, as a fraction of the assembly's
   /// diagonal, on top of any overlap the two parts already have in the blueprint itself (measured
   /// here at the assembled poses: thread flanks, faceting).
-  double penetration_tolerance_relative = 2e-3;
+  /// 4e-3: the planner's own tolerance is half an SDF voxel (a 256th of the part's diagonal) or
+  /// 2e-4 of the assembly's, checked at steps of half that, so a long flat board (IKEA: 2.6 mm
+  /// voxels) may legitimately reach about 0.3 % of the assembly diagonal between checks.
+  double penetration_tolerance_relative = 4e-3;
   /// Consecutive poses are interpolated (lerp + slerp) so that no point of the part moves more
   /// than this fraction of the assembly diagonal between two checks.
   double interpolation_step_relative = 2e-3;

@@ -2,7 +2,7 @@
 // how many got a motion, RRT-Connect time per part (median, max), the free-space path length
 // before and after simplification (summed over parts), the insertion length, the independent
 // check's time, and the failures by name. The removal paths come from the sequence level
-// (PhysicsRemovalOracle, first sequence, removals through the table refused); its time is shown
+// (PhysicsRemovalOracle, first sequence, removals kept above the table by the oracle); its time is shown
 // but not part of the motion level.
 //
 //   bench_motion [--time-limit S] [--seed N] [FOLDER...]   default: every assembly under
@@ -32,34 +32,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The disassembly level does not know the table: a removal that takes the part below the table
-// plane (beyond the motion level's insertion tolerance) would be an insertion from under the
-// table. This wrapper refuses such removals, as failures blocked by every present part (a
-// superset of what blocked it, so the planner's failure cache stays sound); the planner then asks
-// for pushes or another order.
-class AboveTableOracle : public disassembly::RemovalOracle {
- public:
-  AboveTableOracle(const geometry::Assembly& assembly, const disassembly::RemovalOracle& inner,
-                   double tolerance)
-      : assembly_(assembly), inner_(inner), tolerance_(tolerance) {}
-  using disassembly::RemovalOracle::TryRemove;
-  disassembly::Removal TryRemove(const disassembly::RemovalRequest& request) const override {
-    disassembly::Removal removal = inner_.TryRemove(request);
-    if (removal.feasible &&
-        motion::LowestHeightAlong(assembly_, request.part, removal.path_W) < -tolerance_) {
-      removal.feasible = false;
-      removal.path_W.clear();
-      removal.blockers = request.others & ~(disassembly::PartSet{1} << request.part);
-    }
-    return removal;
-  }
-
- private:
-  const geometry::Assembly& assembly_;
-  const disassembly::RemovalOracle& inner_;
-  double tolerance_;
-};
-
 double Median(std::vector<double> values) {
   if (values.empty()) return 0;
   std::sort(values.begin(), values.end());
@@ -71,10 +43,8 @@ int MeasureRow(const fs::path& folder, double time_limit, std::uint64_t seed) {
   try {
     const io::LoadedAssembly loaded = io::LoadAssembly(folder);
     const geometry::Assembly& assembly = loaded.assembly;
-    const disassembly::PhysicsRemovalOracle physics_oracle(assembly, disassembly::RemovalOptions{});
-    const motion::MotionOptions defaults;
-    const AboveTableOracle oracle(assembly, physics_oracle,
-                                  defaults.insertion_tolerance_relative * assembly.Diagonal());
+    // The oracle keeps removals above the table (RemovalOptions::table).
+    const disassembly::PhysicsRemovalOracle oracle(assembly, disassembly::RemovalOptions{});
     disassembly::PlannerOptions planner;
     planner.time_limit_s = time_limit;
     const Stopwatch sequence_clock;
@@ -86,10 +56,8 @@ int MeasureRow(const fs::path& folder, double time_limit, std::uint64_t seed) {
                   disassembly::ToString(sequence.status));
       return 1;
     }
-    std::vector<std::vector<Eigen::Isometry3d>> removal_paths(sequence.sequence.size());
-    for (std::size_t k = 0; k < sequence.removals.size(); ++k) {
-      removal_paths[sequence.sequence.size() - 1 - k] = sequence.removals[k].path_W;
-    }
+    const std::vector<std::vector<Eigen::Isometry3d>> removal_paths =
+        disassembly::RemovalPathsInAssemblyOrder(sequence);
     const Stopwatch resting_clock;
     const motion::RestingLayout layout = motion::ComputeRestingPoses(assembly, {.seed = seed});
     const double resting_ms = resting_clock.ElapsedMs();

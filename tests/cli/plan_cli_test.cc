@@ -76,6 +76,13 @@ TEST(PlanCliTest, BadInputIsOneLineAndExitTwo) {
   EXPECT_EQ(gripper.exit_code, 2) << gripper.err;
   EXPECT_NE(gripper.err.find("g.json"), std::string::npos) << gripper.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "plan.json"));
+  // Out-of-range options are usage errors, refused before any work.
+  for (const std::string& bad : {std::string("plan --motion-time 0"), std::string("plan --mu -1"),
+                                 std::string("plan --time-limit -5"),
+                                 "verify " + (dir / "p.json").string() + " --step 0"}) {
+    const CommandResult r = RunCommand(Assemble(bad));
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.out << r.err;
+  }
 }
 
 // Shared assemblies: a complete plan that verifies (slow: a minute in all).

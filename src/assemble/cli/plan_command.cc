@@ -51,10 +51,13 @@ Runner AddPlanCommand(CLI::App& app) {
   cmd->add_option("-o,--output", args->outdir, "Output folder (default: ./<assembly name>-plan)");
   cmd->add_option("--seed", args->seed, "Seed for every randomized step (printed; default 1)");
   cmd->add_option("--time-limit", args->time_limit,
-                  "Seconds for the sequence level before giving up (default 120)");
+                  "Seconds for the sequence level before giving up (default 120)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--motion-time", args->motion_time,
-                  "Seconds of RRT-Connect per part before giving up (default 5)");
-  cmd->add_option("--mu", args->mu, "Friction coefficient for grasps and pushes (default 0.2)");
+                  "Seconds of RRT-Connect per part before giving up (default 5)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--mu", args->mu, "Friction coefficient for grasps and pushes (default 0.2)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--gripper", args->gripper_path,
                   "Gripper description (JSON; fields and defaults in docs/formats.md)");
   cmd->add_flag("--snapshots", args->snapshots,

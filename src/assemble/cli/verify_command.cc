@@ -19,9 +19,11 @@ Runner AddVerifyCommand(CLI::App& app) {
       "1 with every violation listed when it does not.");
   cmd->add_option("plan", args->plan, "plan.json")->required();
   cmd->add_option("--tolerance", args->options.penetration_tolerance_relative,
-                  "Penetration allowed, fraction of the assembly diagonal (default 0.004)");
+                  "Penetration allowed, fraction of the assembly diagonal (default 0.004)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--step", args->options.interpolation_step_relative,
-                  "Interpolation step, fraction of the assembly diagonal (default 0.002)");
+                  "Interpolation step, fraction of the assembly diagonal (default 0.002)")
+      ->check(CLI::Range(1e-6, 1.0));
   return [args]() {
     const plan::VerifyReport report = plan::VerifyPlan(args->plan, args->options);
     for (const plan::Violation& v : report.violations) {

@@ -389,6 +389,17 @@ class Search {
 
 }  // namespace
 
+std::vector<std::vector<Eigen::Isometry3d>> RemovalPathsInAssemblyOrder(
+    const DisassemblyResult& result) {
+  // removals[k] moves removal_order[k]; the assembly order is the reverse, the base has none.
+  const std::size_t n = result.sequence.size();
+  std::vector<std::vector<Eigen::Isometry3d>> paths(n);
+  for (std::size_t k = 0; k < result.removals.size() && k < n; ++k) {
+    paths[n - 1 - k] = result.removals[k].path_W;
+  }
+  return paths;
+}
+
 DisassemblyResult PlanDisassembly(const geometry::Assembly& assembly, const RemovalOracle& oracle,
                                   const ExecutabilityCheck& exec, const PlannerOptions& options) {
   DisassemblyResult result;

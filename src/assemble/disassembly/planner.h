@@ -73,6 +73,12 @@ struct DisassemblyResult {
   PlannerStats stats;
 };
 
+/// The removal paths of a solved result in assembly order: element k is the path of
+/// `result.sequence[k]` (from its assembled pose out to clear of the parts assembled before it),
+/// empty for the base, `sequence[0]`. The reversed path is that part's final insertion.
+std::vector<std::vector<Eigen::Isometry3d>> RemovalPathsInAssemblyOrder(
+    const DisassemblyResult& result);
+
 /// Assembly-by-disassembly (Algorithm 1 of Zhu et al., ICRA 2024, after Tian et al.'s
 /// Assemble-Them-All): the state is the set of parts still present; a part may be removed when the
 /// oracle finds a motion and the executability check accepts it. Results are cached both ways: a

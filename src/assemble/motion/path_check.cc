@@ -95,18 +95,6 @@ PathCheck CheckMotionWithShapes(const geometry::Assembly& assembly,
 
 }  // namespace internal
 
-double LowestHeightAlong(const geometry::Assembly& assembly, std::size_t part,
-                         const std::vector<Eigen::Isometry3d>& path_W) {
-  ASSEMBLE_THROW_UNLESS(part < assembly.num_parts(), "LowestHeightAlong: no part {}", part);
-  const Table table = TableOf(assembly);
-  const std::vector<Eigen::Vector3d> hull = internal::HullVertices(assembly.part(part).mesh);
-  double lowest = std::numeric_limits<double>::infinity();
-  for (const Eigen::Isometry3d& X_WP : path_W) {
-    for (const Eigen::Vector3d& v : hull) lowest = std::min(lowest, table.HeightOf(X_WP * v));
-  }
-  return lowest;
-}
-
 PathCheck CheckMotion(const geometry::Assembly& assembly, const Motion& motion,
                       const std::vector<Eigen::Isometry3d>& X_WP_rest,
                       const MotionOptions& options) {

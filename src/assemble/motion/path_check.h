@@ -18,12 +18,6 @@ struct PathCheck {
   std::size_t checked_poses = 0;
 };
 
-/// The lowest point of `part`'s convex hull over the poses of `path_W`, as a height above the
-/// table plane (negative: below it). The disassembly level does not know the table; a caller can
-/// refuse removal paths that pass through it (then the part is inserted from below).
-double LowestHeightAlong(const geometry::Assembly& assembly, std::size_t part,
-                         const std::vector<Eigen::Isometry3d>& path_W);
-
 /// Independent check of a motion, not through the planner's validity checker: every segment of
 /// `motion.path_W` is interpolated the way the motion format says (lerp of X_WP's translation,
 /// slerp of its rotation), subdivided so that no point of the part moves more than

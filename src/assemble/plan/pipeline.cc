@@ -40,10 +40,7 @@ SequenceResult PhysicsSequencer::Sequence(const geometry::Assembly& assembly) {
   }
   out.solved = true;
   out.order = result_.sequence;  // assembly order: the removal order reversed
-  const std::size_t n = result_.removal_order.size();
-  out.removal_paths.resize(n);
-  // removal_order[k] (k < n - 1) has removals[k]; the base (last removed, first assembled) none.
-  for (std::size_t k = 0; k + 1 < n; ++k) out.removal_paths[n - 1 - k] = result_.removals[k].path_W;
+  out.removal_paths = disassembly::RemovalPathsInAssemblyOrder(result_);
   return out;
 }
 

@@ -77,6 +77,10 @@ bool InCone(const Vector3d& d, const Vector3d& n, double mu) {
 }  // namespace
 
 VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOptions& options) {
+  ASSEMBLE_THROW_UNLESS(options.interpolation_step_relative > 0 &&
+                            options.penetration_tolerance_relative >= 0,
+                        "VerifyPlan: the interpolation step must be positive and the tolerance "
+                        "non-negative");
   const std::string file = plan_json.string();
   std::ifstream in(plan_json);
   ASSEMBLE_INPUT_UNLESS(in.good(), "{}: cannot read the plan", file);

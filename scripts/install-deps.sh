@@ -15,6 +15,11 @@ packages=(
   libopenvdb-dev libboost-iostreams-dev  # signed distance fields (OpenVDB's Find module needs Boost.Iostreams)
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev  # motion planning (OMPL_LIBRARIES names these Boost libraries)
   libjs-three                         # three.js r111, copied next to the plan viewer page
+  libocct-foundation-dev libocct-modeling-data-dev libocct-modeling-algorithms-dev
+  libocct-data-exchange-dev           # OpenCASCADE: CAD solids for `assemble generate`
+  libhdf5-dev                         # dataset shards
+  libopenmpi-dev openmpi-bin          # `mpirun -n K assemble dataset`
+  libtorch-dev libopenblas0-pthread libtcmalloc-minimal4  # PAST (CPU libtorch; OpenBLAS and tcmalloc make it 20x faster)
 )
 
 missing=()

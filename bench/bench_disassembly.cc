@@ -1,7 +1,8 @@
 // bench_disassembly: the sequence level on real assemblies, as a Markdown table. One row per
 // assembly and direction set (the paper's inertia axes, and the Assemble-Them-All world-axes
 // baseline): time to the first sequence, time to enumerate every feasible sequence, their number,
-// removal queries answered by the oracle and by the caches, simulations, peak memory.
+// removal queries answered by the oracle and by the caches, simulations, peak memory; and the
+// first sequence with the contact level as isExec, with the removals it rejected.
 //
 //   bench_disassembly [--time-limit S] [FOLDER...]   default: every assembly under
 //                                                    ASSEMBLE_ASSEMBLIES_DIR
@@ -18,6 +19,7 @@
 
 #include "assemble/common/error.h"
 #include "assemble/common/timer.h"
+#include "assemble/disassembly/contact_check.h"
 #include "assemble/disassembly/planner.h"
 #include "assemble/io/assembly_loader.h"
 #include "bench/bench_util.h"
@@ -42,6 +44,12 @@ int MeasureRow(const fs::path& folder, const std::string& directions, double tim
     planner.time_limit_s = time_limit;
     const disassembly::AlwaysExecutable exec;
     const DisassemblyResult first = PlanDisassembly(loaded.assembly, oracle, exec, planner);
+    // The first sequence again with the contact level as isExec (what `assemble plan` runs):
+    // how many removals it rejects, and what the check costs.
+    const disassembly::ContactExecutabilityCheck contact_check(loaded.assembly);
+    const DisassemblyResult checked = PlanDisassembly(loaded.assembly, oracle, contact_check, planner);
+    const std::size_t contact_calls =
+        contact_check.grasps() + contact_check.pushes() + contact_check.rejections();
     planner.enumerate_all = true;
     // Enumeration on a fresh oracle-cache run (the planner's caches live per call).
     const DisassemblyResult all = PlanDisassembly(loaded.assembly, oracle, exec, planner);
@@ -49,12 +57,14 @@ int MeasureRow(const fs::path& folder, const std::string& directions, double tim
     const std::string sequences =
         all.status == PlanStatus::kSolved ? fmt::format("{:.0f}", all.num_sequences)
                                           : disassembly::ToString(all.status);
-    std::printf("| %s | %zu | %s | %.0f | %s | %.0f | %.0f | %s | %zu | %zu / %zu | %zu | %zu | %zu | %.0f |\n",
+    std::printf("| %s | %zu | %s | %.0f | %s | %.0f | %s | %.0f | %zu / %zu (%zu push) | %.0f | %s "
+                "| %zu | %zu / %zu | %zu | %zu | %.0f |\n",
                 Label(folder).c_str(), loaded.assembly.num_parts(), directions.c_str(), setup_ms,
-                disassembly::ToString(first.status), first.stats.time_ms, s.time_ms,
+                disassembly::ToString(first.status), first.stats.time_ms,
+                disassembly::ToString(checked.status), checked.stats.time_ms,
+                checked.stats.exec_rejections, contact_calls, contact_check.pushes(), s.time_ms,
                 sequences.c_str(), s.states, s.oracle_calls, s.removal_queries,
-                s.cache_hits_success + s.cache_hits_failure, s.simulations, s.exec_rejections,
-                PeakRssMb());
+                s.cache_hits_success + s.cache_hits_failure, s.simulations, PeakRssMb());
     return first.status == PlanStatus::kSolved ? 0 : 1;
   } catch (const std::exception& e) {
     std::printf("| %s | failed: %s |\n", Label(folder).c_str(), e.what());
@@ -86,12 +96,15 @@ int Main(int argc, char** argv) {
   std::printf(
       "targets: every assembly solved; first sequence < 1 s median; full enumeration < 10 s for "
       "up to 9 parts. setup = load + SDFs, BVHs, samples and initial overlaps; first and all "
-      "exclude setup. time limit %.0f s per plan.\n\n",
+      "exclude setup. \"with contacts\": the first sequence again with the contact level as isExec "
+      "(a removal counts only if a grasp or a push can carry the part along it). time limit %.0f s "
+      "per plan.\n\n",
       time_limit);
   std::printf(
-      "| assembly | parts | directions | setup ms | first | first ms | all ms | sequences | states "
-      "| oracle calls / queries | saved by cache | simulations | exec rejected | peak RSS MB |\n"
-      "|---|--:|---|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+      "| assembly | parts | directions | setup ms | first | first ms | first with contacts | "
+      "with contacts ms | removals rejected by contacts / checked | all ms | sequences | states "
+      "| oracle calls / queries | saved by cache | simulations | peak RSS MB |\n"
+      "|---|--:|---|--:|---|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
   int result = 0;
   for (const fs::path& folder : folders) {
     for (const char* directions : {"inertia", "world"}) {

@@ -141,6 +141,48 @@ TEST(CliTest, DisassembleWithContactsReportsAContactPerRemoval) {
   EXPECT_EQ(RunCommand(Assemble("disassemble --mu 0.3 " + beam)).exit_code, 2);  // needs --contacts
 }
 
+TEST(CliTest, ContactsListsRankedGraspsAndThePushFallback) {
+  TempDir dir;
+  const std::string beam = (testing::SourceDir() / "examples" / "beam").string();
+  const CommandResult r =
+      RunCommand(Assemble("contacts " + beam + " --part 2 --top 3 --json " + (dir / "c.json").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("rank"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("push "), std::string::npos) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(testing::ReadFile(dir / "c.json"));
+  EXPECT_EQ(j["format"], "assemble-contacts/1");
+  EXPECT_EQ(j["motion"]["part"], "2");
+  EXPECT_GT(j["motion"]["path"].size(), 1u);
+  ASSERT_GE(j["grasps"].size(), 1u);
+  ASSERT_LE(j["grasps"].size(), 3u);
+  double previous = 1e300;
+  for (const auto& g : j["grasps"]) {
+    EXPECT_EQ(g["kind"], "grasp");
+    EXPECT_EQ(g["points"].size(), 2u);
+    const double epsilon = g["quality"];
+    EXPECT_GT(epsilon, 0);
+    EXPECT_LE(epsilon, previous);  // best first
+    previous = epsilon;
+  }
+  EXPECT_EQ(j["best"], j["grasps"][0]);
+  const std::string push = j["push"]["kind"];
+  EXPECT_TRUE(push == "push" || (push == "none" && j["push"].contains("reason"))) << j["push"].dump();
+  // The base part has no removal motion: its grasps are listed at the assembled pose.
+  const nlohmann::json d = [&] {
+    const CommandResult seq = RunCommand(Assemble("disassemble " + beam + " --json " +
+                                                  (dir / "d.json").string()));
+    EXPECT_EQ(seq.exit_code, 0) << seq.err;
+    return nlohmann::json::parse(testing::ReadFile(dir / "d.json"));
+  }();
+  const std::string base = d["sequence"][0];
+  const CommandResult b = RunCommand(Assemble("contacts " + beam + " --part " + base));
+  EXPECT_EQ(b.exit_code, 0) << b.out << b.err;
+  EXPECT_NE(b.out.find("base part"), std::string::npos) << b.out;
+  ExpectBadInput(RunCommand(Assemble("contacts " + beam + " --part nosuch")), "no part 'nosuch'");
+  EXPECT_EQ(RunCommand(Assemble("contacts " + beam + " --part 2 --top 0")).exit_code, 2);
+  EXPECT_EQ(RunCommand(Assemble("contacts " + beam)).exit_code, 2);  // --part is required
+}
+
 TEST(CliTest, UsageErrorsExitTwo) {
   EXPECT_EQ(RunCommand(Assemble("")).exit_code, 2);
   EXPECT_EQ(RunCommand(Assemble("frobnicate")).exit_code, 2);

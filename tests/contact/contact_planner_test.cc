@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "assemble/common/error.h"
 #include "assemble/contact/grasp.h"
 #include "assemble/geometry/collision.h"
 #include "tests/contact/contact_test_util.h"
@@ -90,6 +91,31 @@ TEST_F(PegInHoleTest, GraspsThePegAboveThePlate) {
   EXPECT_GT(r.grasps_tried, r.grasps_hit_start);
   EXPECT_FALSE(GripperHitsAlong(r, planner_, up, assembly_.geometry(0).collision_mesh()));
   EXPECT_GT(r.motion_poses, up.size());
+}
+
+TEST_F(PegInHoleTest, AReportListsDistinctGraspsBestFirstAndThePushAnyway) {
+  const ContactQuery q = Query(StraightMotion({0, 0, 2.5}));
+  const ContactReport report = planner_.Report(q, 4);
+  ASSERT_EQ(report.grasps.size(), 4u);
+  // The same contact as Plan (the counters differ: a report tries candidates up to its last grasp).
+  const ContactResult plan = planner_.Plan(q);
+  EXPECT_EQ(report.best.status, plan.status);
+  EXPECT_EQ(report.best.points_P, plan.points_P);
+  EXPECT_EQ(report.best.quality, plan.quality);
+  EXPECT_TRUE(report.best.X_PG.isApprox(plan.X_PG, 0));
+  EXPECT_EQ(report.grasps.front().points_P, report.best.points_P);
+  EXPECT_GE(report.best.grasps_tried, plan.grasps_tried);
+  for (std::size_t i = 1; i < report.grasps.size(); ++i) {
+    EXPECT_LE(report.grasps[i].quality, report.grasps[i - 1].quality);
+    for (std::size_t j = 0; j < i; ++j) {  // distinct antipodal pairs
+      EXPECT_FALSE(report.grasps[i].points_P[0] == report.grasps[j].points_P[0] &&
+                   report.grasps[i].points_P[1] == report.grasps[j].points_P[1]);
+    }
+  }
+  // Plan stops at the first grasp; the report also solved the push stage.
+  EXPECT_GT(report.push.push_candidates, 0u);
+  EXPECT_TRUE(report.push.status == ContactStatus::kPush || !report.push.reason.empty());
+  EXPECT_THROW(planner_.Report(q, 0), PreconditionError);
 }
 
 TEST_F(PegInHoleTest, AGraspThatMeetsThePlateLaterIsRejected) {

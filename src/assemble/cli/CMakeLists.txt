@@ -1,4 +1,4 @@
-add_executable(assemble main.cc disassemble_command.cc inspect_command.cc plan_command.cc
+add_executable(assemble main.cc contacts_command.cc disassemble_command.cc inspect_command.cc plan_command.cc
   verify_command.cc)
 target_link_libraries(assemble PRIVATE assemble::io assemble::disassembly assemble::contact
   assemble::plan CLI11::CLI11

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "assemble/cli/commands.h"
+#include "assemble/cli/contact_json.h"
 #include "assemble/cli/load_options.h"
 #include "assemble/common/interrupt.h"
 #include "assemble/common/timer.h"
@@ -30,26 +31,6 @@ std::vector<std::string> Ids(const geometry::Assembly& assembly, const std::vect
 
 std::vector<std::string> Ids(const geometry::Assembly& assembly, disassembly::PartSet set) {
   return Ids(assembly, disassembly::Members(set));
-}
-
-// --contacts: one contact per removal, in the plan format's shape (part-frame points and
-// normals, docs/formats.md).
-json ContactToJson(const contact::ContactResult& c) {
-  json j = {{"kind", contact::ToString(c.status)}};
-  if (c.status == contact::ContactStatus::kGrasp) {
-    j["points"] = {io::internal::ToJson(c.points_P[0]), io::internal::ToJson(c.points_P[1])};
-    j["normals"] = {io::internal::ToJson(c.normals_P[0]), io::internal::ToJson(c.normals_P[1])};
-    j["quality"] = c.quality;
-    j["gripper_pose"] = io::internal::PoseToJson(c.X_PG);
-  } else if (c.status == contact::ContactStatus::kPush) {
-    j["point"] = io::internal::ToJson(c.points_P[0]);
-    j["normal"] = io::internal::ToJson(c.normals_P[0]);
-    j["force"] = io::internal::ToJson(c.force_P);
-    j["residual"] = c.quality;
-  } else {
-    j["reason"] = c.reason;
-  }
-  return j;
 }
 
 }  // namespace

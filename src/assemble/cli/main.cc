@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   const auto add = [&](cli::Runner runner) { runners[app.get_subcommands({}).back()] = runner; };
   add(cli::AddInspectCommand(app));
   add(cli::AddDisassembleCommand(app));
+  add(cli::AddContactsCommand(app));
   add(cli::AddPlanCommand(app));
   add(cli::AddVerifyCommand(app));
 

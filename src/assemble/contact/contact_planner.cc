@@ -128,26 +128,32 @@ Verdict CheckTool(const std::vector<Solid>& tool, const MotionContext& motion,
   return Verdict::kFeasible;
 }
 
-// The first index in [0, count) whose evaluation is feasible, checking blocks in parallel (the
-// first block as wide as the thread pool, then doubling up to 256). Verdicts of every index up to
-// and including the winner (or all, when none) are appended to `verdicts`, so the counts do not
-// depend on the number of threads.
-template <typename Evaluate>
-std::optional<std::size_t> FirstFeasible(std::size_t count, const Evaluate& evaluate,
+// The first `wanted` indices in [0, count) whose evaluation is feasible and that `accept` (called
+// in index order on feasible ones) takes, checking blocks in parallel (the first block as wide as
+// the thread pool, then doubling up to 256). Verdicts of every index up to and including the last
+// one found (or all, when fewer are found) are appended to `verdicts`, so the counts do not depend
+// on the number of threads.
+template <typename Evaluate, typename Accept>
+std::vector<std::size_t> FeasibleInOrder(std::size_t count, const Evaluate& evaluate,
+                                         const Accept& accept, std::size_t wanted,
                                          std::vector<Verdict>* verdicts) {
+  std::vector<std::size_t> found;
   std::size_t block =
       static_cast<std::size_t>(std::max(2, tbb::this_task_arena::max_concurrency()));
-  for (std::size_t begin = 0; begin < count;
+  for (std::size_t begin = 0; begin < count && found.size() < wanted;
        begin += block, block = std::min<std::size_t>(2 * block, 256)) {
     const std::size_t end = std::min(count, begin + block);
     std::vector<Verdict> local(end - begin);
     tbb::parallel_for(begin, end, [&](std::size_t i) { local[i - begin] = evaluate(i); });
     for (std::size_t i = begin; i < end; ++i) {
       verdicts->push_back(local[i - begin]);
-      if (local[i - begin] == Verdict::kFeasible) return i;
+      if (local[i - begin] == Verdict::kFeasible && accept(i)) {
+        found.push_back(i);
+        if (found.size() == wanted) break;
+      }
     }
   }
-  return std::nullopt;
+  return found;
 }
 
 bool Memoised(std::atomic<std::uint8_t>& slot, const std::function<bool()>& compute) {
@@ -281,6 +287,16 @@ const PartContactModel& ContactPlanner::Model(const geometry::PartGeometry& part
 }
 
 ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
+  return std::move(Solve(query, 1, false).best);
+}
+
+ContactReport ContactPlanner::Report(const ContactQuery& query, std::size_t max_grasps) const {
+  ASSEMBLE_THROW_UNLESS(max_grasps >= 1, "contact report: max_grasps must be at least 1");
+  return Solve(query, max_grasps, true);
+}
+
+ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_grasps,
+                                    bool always_push) const {
   ASSEMBLE_THROW_UNLESS(query.part != nullptr, "contact query without a part");
   ASSEMBLE_THROW_UNLESS(!query.motion_W.empty(), "contact query for part '{}' without a motion",
                         query.part->part().id);
@@ -326,7 +342,10 @@ ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
     if (deepest > 5 * g.standoff) {
       result.reason =
           fmt::format("the motion takes the part itself {:.3g} below the table", deepest);
-      return result;
+      ContactReport report;
+      report.best = result;
+      report.push = result;
+      return report;
     }
   }
 
@@ -354,7 +373,8 @@ ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
     for (int k : order) candidates.emplace_back(i, k);
   }
   std::vector<Verdict> verdicts;
-  const std::optional<std::size_t> grasp = FirstFeasible(
+  std::vector<bool> pair_taken(pairs.size(), false);  // a report lists each pair once
+  const std::vector<std::size_t> grasps = FeasibleInOrder(
       candidates.size(),
       [&](std::size_t c) {
         const auto [i, k] = candidates[c];
@@ -376,7 +396,13 @@ ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
           return model.GripperHitsPart(i, k, [&] { return HitsPart(tool, *query.part); });
         });
       },
-      &verdicts);
+      [&](std::size_t c) {
+        const std::size_t i = candidates[c].first;
+        if (pair_taken[i]) return false;
+        pair_taken[i] = true;
+        return true;
+      },
+      max_grasps, &verdicts);
   result.grasps_tried = verdicts.size();
   for (Verdict v : verdicts) {
     result.grasps_hit_part += v == Verdict::kHitsPart;
@@ -384,22 +410,28 @@ ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
     result.grasps_hit_start += v == Verdict::kHitsStart;
     result.grasps_hit_motion += v == Verdict::kHitsMotion;
   }
-  if (grasp) {
-    const auto [i, k] = candidates[*grasp];
+  ContactReport report;
+  for (std::size_t c : grasps) {
+    const auto [i, k] = candidates[c];
     const GraspPair& pair = pairs[i];
-    result.status = ContactStatus::kGrasp;
-    for (int c = 0; c < 2; ++c) {
-      result.points_P.push_back(pair.points[static_cast<std::size_t>(c)]);
-      result.normals_P.push_back(pair.normals[static_cast<std::size_t>(c)]);
-      result.points_W.push_back(X_WP0 * pair.points[static_cast<std::size_t>(c)]);
-      result.normals_W.push_back(X_WP0.linear() * pair.normals[static_cast<std::size_t>(c)]);
+    ContactResult grasp = result;  // the counters so far
+    grasp.status = ContactStatus::kGrasp;
+    for (int f = 0; f < 2; ++f) {
+      grasp.points_P.push_back(pair.points[static_cast<std::size_t>(f)]);
+      grasp.normals_P.push_back(pair.normals[static_cast<std::size_t>(f)]);
+      grasp.points_W.push_back(X_WP0 * pair.points[static_cast<std::size_t>(f)]);
+      grasp.normals_W.push_back(X_WP0.linear() * pair.normals[static_cast<std::size_t>(f)]);
     }
-    result.X_PG = GraspFrame(pair, k, approaches);
-    result.X_WG = X_WP0 * result.X_PG;
-    result.approach_W = result.X_WG.linear().col(2);
-    result.width = pair.width;
-    result.quality = pair.epsilon;
-    return result;
+    grasp.X_PG = GraspFrame(pair, k, approaches);
+    grasp.X_WG = X_WP0 * grasp.X_PG;
+    grasp.approach_W = grasp.X_WG.linear().col(2);
+    grasp.width = pair.width;
+    grasp.quality = pair.epsilon;
+    report.grasps.push_back(std::move(grasp));
+  }
+  if (!report.grasps.empty()) {
+    report.best = report.grasps.front();
+    if (!always_push) return report;
   }
   const std::string grasp_reason =
       pairs.empty() ? "no antipodal pair within the opening"
@@ -409,19 +441,31 @@ ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
                           "{} later)",
                           result.grasps_tried, result.grasps_hit_part, result.grasps_hit_table,
                           result.grasps_hit_start, result.grasps_hit_motion);
+  // Reports of the push stage go to report.push; with no grasp it is also the best contact.
+  const auto finish = [&](ContactResult push, const std::string& push_reason) {
+    if (push.status == ContactStatus::kNone) {
+      push.reason = report.grasps.empty() ? "no grasp: " + grasp_reason + "; no push: " + push_reason
+                                          : "no push: " + push_reason;
+    }
+    report.push = push;
+    if (report.grasps.empty()) report.best = std::move(push);
+    return report;
+  };
   if (!options_.allow_push) {
-    result.reason = "no grasp: " + grasp_reason;
-    return result;
+    if (report.grasps.empty()) {
+      result.reason = "no grasp: " + grasp_reason;
+      report.best = result;
+    }
+    report.push = result;
+    report.push.reason = "pushes are disabled";
+    return report;
   }
 
   // ---- Push: every sample solved, then the best within the residual, collision-checked. ----
   const std::optional<Wrench> wrench =
       RequiredWrench(query.motion_W, model.mass(), model.frame().center_of_mass, model.inertia(),
                      model.frame().characteristic_length);
-  if (!wrench) {
-    result.reason = "no grasp: " + grasp_reason + "; no push: the motion does not move the part";
-    return result;
-  }
+  if (!wrench) return finish(result, "the motion does not move the part");
   const geometry::SurfaceSamples& samples = model.samples();
   std::vector<PushSolution> solutions(samples.size());
   tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t s) {
@@ -443,7 +487,7 @@ ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
   });
   result.pushes_in_residual = order.size();
   std::vector<Verdict> push_verdicts;
-  const std::optional<std::size_t> push = FirstFeasible(
+  const std::vector<std::size_t> pushes = FeasibleInOrder(
       order.size(),
       [&](std::size_t c) {
         const std::size_t s = order[c];
@@ -453,7 +497,9 @@ ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
           return model.PusherHitsPart(s, [&] { return HitsPart(tool, *query.part); });
         });
       },
-      &push_verdicts);
+      [](std::size_t) { return true; }, 1, &push_verdicts);
+  const std::optional<std::size_t> push =
+      pushes.empty() ? std::nullopt : std::optional<std::size_t>(pushes.front());
   result.pushes_tried = push_verdicts.size();
   result.pushes_rejected = result.pushes_tried - (push ? 1 : 0);
   if (push) {
@@ -466,7 +512,7 @@ ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
     result.force_P = solutions[s].force;
     result.force_W = X_WP0.linear() * solutions[s].force;
     result.quality = solutions[s].residual;
-    return result;
+    return finish(result, "");
   }
   const double best_residual =
       solutions.empty() ? 1.0
@@ -482,8 +528,7 @@ ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
                           "every push point within the residual collides along the motion ({} "
                           "tried)",
                           result.pushes_tried);
-  result.reason = "no grasp: " + grasp_reason + "; no push: " + push_reason;
-  return result;
+  return finish(result, push_reason);
 }
 
 }  // namespace assemble::contact

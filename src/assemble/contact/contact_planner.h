@@ -93,6 +93,16 @@ struct ContactResult {
   double motion_step = 0;              ///< the largest gripper-point travel between two of them
 };
 
+/// Everything a report on one motion lists (`assemble contacts`): the best feasible grasps,
+/// distinct pairs in ranking order; the push fallback computed whether or not a grasp exists
+/// (status kNone with its reason when there is none); and the contact Plan() would return. The
+/// grasp counters cover every candidate tried up to the last grasp listed.
+struct ContactReport {
+  std::vector<ContactResult> grasps;
+  ContactResult push;
+  ContactResult best;
+};
+
 /// Lerp + slerp between consecutive poses, subdivided so that a point within `radius` of the
 /// part's origin moves at most `step` between consecutive output poses (rotation angle × radius
 /// + translation bound the travel). The input poses are all kept.
@@ -164,8 +174,11 @@ class ContactPlanner {
   const ContactOptions& options() const { return options_; }
   const PartContactModel& Model(const geometry::PartGeometry& part) const;
   ContactResult Plan(const ContactQuery& query) const;
+  /// Up to `max_grasps` (>= 1) feasible grasps and the push fallback for the same query.
+  ContactReport Report(const ContactQuery& query, std::size_t max_grasps) const;
 
  private:
+  ContactReport Solve(const ContactQuery& query, std::size_t max_grasps, bool always_push) const;
   struct Slot;
   struct Shapes;
   ContactOptions options_;

@@ -27,8 +27,8 @@ ContactExecutabilityCheck::ContactExecutabilityCheck(const geometry::Assembly& a
       planner_(options, assembly.Diagonal()),
       table_height_(LowestPoint(assembly)) {}
 
-contact::ContactResult ContactExecutabilityCheck::FindContact(std::size_t part, PartSet others,
-                                                              const Removal& removal) const {
+contact::ContactQuery ContactExecutabilityCheck::Query(std::size_t part, PartSet others,
+                                                       const Removal& removal) const {
   ASSEMBLE_THROW_UNLESS(part < assembly_.num_parts(),
                         "contact check: no part {} in an assembly of {}", part,
                         assembly_.num_parts());
@@ -43,7 +43,18 @@ contact::ContactResult ContactExecutabilityCheck::FindContact(std::size_t part, 
   }
   query.table_height = table_height_;
   query.up = assembly_.up();
-  return planner_.Plan(query);
+  return query;
+}
+
+contact::ContactResult ContactExecutabilityCheck::FindContact(std::size_t part, PartSet others,
+                                                              const Removal& removal) const {
+  return planner_.Plan(Query(part, others, removal));
+}
+
+contact::ContactReport ContactExecutabilityCheck::Report(std::size_t part, PartSet others,
+                                                         const Removal& removal,
+                                                         std::size_t max_grasps) const {
+  return planner_.Report(Query(part, others, removal), max_grasps);
 }
 
 bool ContactExecutabilityCheck::IsExecutable(std::size_t part, PartSet others,

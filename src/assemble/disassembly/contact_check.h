@@ -24,6 +24,12 @@ class ContactExecutabilityCheck : public ExecutabilityCheck {
   /// The contact itself (or why there is none) for a removal of `part` with `others` present.
   contact::ContactResult FindContact(std::size_t part, PartSet others,
                                      const Removal& removal) const;
+  /// The best `max_grasps` grasps and the push fallback for the same removal (`assemble contacts`).
+  contact::ContactReport Report(std::size_t part, PartSet others, const Removal& removal,
+                                std::size_t max_grasps) const;
+  /// The contact question for a removal: the part along its path (its assembled pose alone when
+  /// the path is empty), the parts of `others` as obstacles, the table.
+  contact::ContactQuery Query(std::size_t part, PartSet others, const Removal& removal) const;
 
   const contact::ContactPlanner& planner() const { return planner_; }
   double table_height() const { return table_height_; }

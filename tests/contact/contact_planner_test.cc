@@ -159,18 +159,18 @@ TEST(ContactPlannerTest, AGraspIsRejectedWhenAFingerHitsANeighbourMidMotion) {
 }
 
 TEST(ContactPlannerTest, TheTableRejectsGraspsReachingBelowIt) {
-  // A 2 x 2 x 0.1 tile lying on the table: its only pairs across the opening are top–bottom and
-  // side-to-side with pads reaching below the table. Pulled up it may still be grasped (bottom
-  // finger under the table? no: rejected), so every grasp fails on the table.
+  // A 2 x 2 x 0.01 tile lying on the table (reference 6: pads 0.3 tall, 0.03 minimum opening):
+  // side-to-side pairs reach below the table even with the contacts at the fingertips (the tip
+  // 0.015 past a contact at most 0.01 above the table).
   const geometry::Assembly assembly =
-      testing::MakeAssembly({{"tile", Box({-1, -1, -0.05}, {1, 1, 0.05})}});
+      testing::MakeAssembly({{"tile", Box({-1, -1, -0.005}, {1, 1, 0.005})}});
   ContactOptions options;
   options.allow_push = false;
   ContactPlanner planner(options, 6.0);
   ContactQuery q;
   q.part = &assembly.geometry(0);
   q.motion_W = StraightMotion({0.5, 0, 0});
-  q.table_height = -0.05;
+  q.table_height = -0.005;
   const ContactResult r = planner.Plan(q);
   EXPECT_EQ(r.status, ContactStatus::kNone);
   EXPECT_GT(r.grasp_pairs, 0u);
@@ -186,8 +186,37 @@ TEST(ContactPlannerTest, TheTableRejectsGraspsReachingBelowIt) {
       << down.reason;
   q.motion_W = StraightMotion({0.5, 0, 0});
   // With the table 1 unit lower the tile can be held.
-  q.table_height = -1.05;
+  q.table_height = -1.005;
   EXPECT_EQ(planner.Plan(q).status, ContactStatus::kGrasp);
+}
+
+TEST(ContactPlannerTest, AThickerTileOnTheTableIsHeldByTheFingertips) {
+  // 0.1 thick: centred pads (0.15 below a side contact) reach below the table, but with the
+  // contacts 0.45 of a pad height towards the tips (the tip 0.015 past them) and the approach
+  // straight down, a side-to-side grasp clears it.
+  const geometry::Assembly assembly =
+      testing::MakeAssembly({{"tile", Box({-1, -1, -0.05}, {1, 1, 0.05})}});
+  ContactOptions options;
+  options.allow_push = false;
+  ContactPlanner planner(options, 6.0);
+  ContactQuery q;
+  q.part = &assembly.geometry(0);
+  q.motion_W = StraightMotion({0.5, 0, 0});
+  q.table_height = -0.05;
+  const ContactResult r = planner.Plan(q);
+  ASSERT_EQ(r.status, ContactStatus::kGrasp) << r.reason;
+  EXPECT_NEAR(r.approach_W.z(), -1.0, 1e-9);
+  const double shift = (0.5 * (r.points_P[0] + r.points_P[1]) - r.X_PG.translation()).norm();
+  EXPECT_NEAR(shift, kTipShiftFractions[1] * planner.gripper().pad_height, 1e-9);
+  GraspPair pair;
+  pair.points = {r.points_P[0], r.points_P[1]};
+  pair.normals = {r.normals_P[0], r.normals_P[1]};
+  pair.width = r.width;
+  for (const Eigen::Isometry3d& X : q.motion_W) {
+    for (const Eigen::Vector3d& v : GripperMesh(pair, r.X_PG, planner.gripper()).vertices) {
+      EXPECT_GE((X * v).z(), -0.05);
+    }
+  }
 }
 
 TEST(ContactPlannerTest, PushesABoxTooWideToGraspFromBehind) {

@@ -212,17 +212,20 @@ PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gri
   const double spacing = std::sqrt(mesh.SurfaceArea() /
                                    static_cast<double>(std::max<std::size_t>(1, samples_.size())));
   pairs_ = FindAntipodalPairs(mesh, samples_, gripper, frame_, 0.5 * spacing, &stats_);
-  gripper_memo_ =
-      std::vector<std::atomic<std::uint8_t>>(pairs_.size() * static_cast<std::size_t>(approaches_));
+  gripper_memo_ = std::vector<std::atomic<std::uint8_t>>(
+      pairs_.size() * static_cast<std::size_t>(approaches_) * kTipShiftFractions.size());
   pusher_memo_ = std::vector<std::atomic<std::uint8_t>>(samples_.size());
   build_ms_ = clock.ElapsedMs();
 }
 
-bool PartContactModel::GripperHitsPart(std::size_t pair, int approach,
+bool PartContactModel::GripperHitsPart(std::size_t pair, int approach, std::size_t shift,
                                        const std::function<bool()>& compute) const {
-  ASSEMBLE_DEMAND(pair < pairs_.size() && approach >= 0 && approach < approaches_);
-  return Memoised(gripper_memo_[pair * static_cast<std::size_t>(approaches_) +
-                                static_cast<std::size_t>(approach)],
+  ASSEMBLE_DEMAND(pair < pairs_.size() && approach >= 0 && approach < approaches_ &&
+                  shift < kTipShiftFractions.size());
+  return Memoised(gripper_memo_[(pair * static_cast<std::size_t>(approaches_) +
+                                 static_cast<std::size_t>(approach)) *
+                                    kTipShiftFractions.size() +
+                                shift],
                   compute);
 }
 
@@ -353,48 +356,70 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   const std::vector<GraspPair>& pairs = model.pairs();
   result.grasp_pairs = pairs.size();
   const int approaches = g.approach_directions;
-  std::vector<std::pair<std::size_t, int>> candidates;  // (pair, approach) in ranking order
-  candidates.reserve(pairs.size() * static_cast<std::size_t>(approaches));
+  // (pair, approach) in ranking order. Approach `approaches` is the extra one pointing straight
+  // down at the motion's start (with prefer_from_above; not memoised, its frame depends on the
+  // query).
+  std::vector<std::pair<std::size_t, int>> candidates;
+  candidates.reserve(pairs.size() * static_cast<std::size_t>(approaches + 1));
+  const Eigen::Vector3d down_P = X_WP0.linear().transpose() * -motion.up;
+  std::vector<std::optional<Eigen::Vector3d>> aligned(pairs.size());
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     std::vector<int> order(static_cast<std::size_t>(approaches));
     std::iota(order.begin(), order.end(), 0);
     if (g.prefer_from_above) {
+      aligned[i] = ApproachAlong(pairs[i], down_P);
+      if (aligned[i]) order.insert(order.begin(), approaches);
       std::vector<double> downness(order.size());
-      for (int k = 0; k < approaches; ++k) {
+      for (std::size_t o = 0; o < order.size(); ++o) {
         const Eigen::Vector3d z_W =
-            X_WP0.linear() * GraspFrame(pairs[i], k, approaches).linear().col(2);
-        downness[static_cast<std::size_t>(k)] = -motion.up.dot(z_W);
+            X_WP0.linear() *
+            GraspFrame(pairs[i], order[o], approaches, 0, aligned[i]).linear().col(2);
+        downness[o] = -motion.up.dot(z_W);
       }
-      std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-        return downness[static_cast<std::size_t>(a)] >
-               downness[static_cast<std::size_t>(b)] + 1e-12;
+      std::vector<std::size_t> rank(order.size());
+      std::iota(rank.begin(), rank.end(), 0);
+      std::stable_sort(rank.begin(), rank.end(), [&](std::size_t a, std::size_t b) {
+        return downness[a] > downness[b] + 1e-12;
       });
+      for (std::size_t r : rank) candidates.emplace_back(i, order[r]);
+    } else {
+      for (int k : order) candidates.emplace_back(i, k);
     }
-    for (int k : order) candidates.emplace_back(i, k);
   }
   std::vector<Verdict> verdicts;
   std::vector<bool> pair_taken(pairs.size(), false);  // a report lists each pair once
+  // Per candidate, the tip shift (index into kTipShiftFractions) of its last variant checked:
+  // centred pads first, the fingertip variant only when they reach below the table.
+  std::vector<std::size_t> shift_used(candidates.size(), 0);
   const std::vector<std::size_t> grasps = FeasibleInOrder(
       candidates.size(),
       [&](std::size_t c) {
         const auto [i, k] = candidates[c];
-        const std::array<ToolBox, 3> boxes =
-            GripperBoxes(pairs[i], GraspFrame(pairs[i], k, approaches), g);
-        // A palm wider than the standard one (a grasp at the full opening) gets its own mesh.
-        std::optional<geometry::TriangleMesh> wide_palm;
-        std::optional<geometry::CollisionMesh> wide_palm_mesh;
-        const Shapes& shapes = *shapes_;
-        std::vector<Solid> tool = {{&shapes.finger, &shapes.finger_mesh, boxes[0].X_PB},
-                                   {&shapes.finger, &shapes.finger_mesh, boxes[1].X_PB},
-                                   {&shapes.palm, &shapes.palm_mesh, boxes[2].X_PB}};
-        if (boxes[2].size.x() > shapes.palm_size.x() * (1 + 1e-12)) {
-          wide_palm.emplace(geometry::MakeBox(boxes[2].size));
-          wide_palm_mesh.emplace(*wide_palm);
-          tool[2] = {&*wide_palm, &*wide_palm_mesh, boxes[2].X_PB};
+        Verdict verdict = Verdict::kHitsTable;
+        for (std::size_t v = 0; v < kTipShiftFractions.size() && verdict == Verdict::kHitsTable;
+             ++v) {
+          shift_used[c] = v;
+          const Eigen::Isometry3d X_PG = GraspFrame(
+              pairs[i], k, approaches, kTipShiftFractions[v] * g.pad_height, aligned[i]);
+          const std::array<ToolBox, 3> boxes = GripperBoxes(pairs[i], X_PG, g);
+          // A palm wider than the standard one (a grasp at the full opening) gets its own mesh.
+          std::optional<geometry::TriangleMesh> wide_palm;
+          std::optional<geometry::CollisionMesh> wide_palm_mesh;
+          const Shapes& shapes = *shapes_;
+          std::vector<Solid> tool = {{&shapes.finger, &shapes.finger_mesh, boxes[0].X_PB},
+                                     {&shapes.finger, &shapes.finger_mesh, boxes[1].X_PB},
+                                     {&shapes.palm, &shapes.palm_mesh, boxes[2].X_PB}};
+          if (boxes[2].size.x() > shapes.palm_size.x() * (1 + 1e-12)) {
+            wide_palm.emplace(geometry::MakeBox(boxes[2].size));
+            wide_palm_mesh.emplace(*wide_palm);
+            tool[2] = {&*wide_palm, &*wide_palm_mesh, boxes[2].X_PB};
+          }
+          verdict = CheckTool(tool, motion, [&] {
+            if (k == approaches) return HitsPart(tool, *query.part);
+            return model.GripperHitsPart(i, k, v, [&] { return HitsPart(tool, *query.part); });
+          });
         }
-        return CheckTool(tool, motion, [&] {
-          return model.GripperHitsPart(i, k, [&] { return HitsPart(tool, *query.part); });
-        });
+        return verdict;
       },
       [&](std::size_t c) {
         const std::size_t i = candidates[c].first;
@@ -422,7 +447,8 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
       grasp.points_W.push_back(X_WP0 * pair.points[static_cast<std::size_t>(f)]);
       grasp.normals_W.push_back(X_WP0.linear() * pair.normals[static_cast<std::size_t>(f)]);
     }
-    grasp.X_PG = GraspFrame(pair, k, approaches);
+    grasp.X_PG = GraspFrame(pair, k, approaches, kTipShiftFractions[shift_used[c]] * g.pad_height,
+                            aligned[i]);
     grasp.X_WG = X_WP0 * grasp.X_PG;
     grasp.approach_W = grasp.X_WG.linear().col(2);
     grasp.width = pair.width;

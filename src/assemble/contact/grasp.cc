@@ -162,19 +162,37 @@ std::vector<GraspPair> FindAntipodalPairs(const geometry::TriangleMesh& mesh,
   return pairs;
 }
 
-Eigen::Isometry3d GraspFrame(const GraspPair& pair, int index, int count) {
-  ASSEMBLE_THROW_UNLESS(count >= 1 && index >= 0 && index < count,
+std::optional<Eigen::Vector3d> ApproachAlong(const GraspPair& pair,
+                                             const Eigen::Vector3d& direction_P) {
+  const Eigen::Vector3d x = pair.axis();
+  const Eigen::Vector3d z = direction_P - direction_P.dot(x) * x;
+  if (!(z.norm() > 1e-6 * direction_P.norm())) return std::nullopt;
+  return z.normalized();
+}
+
+Eigen::Isometry3d GraspFrame(const GraspPair& pair, int index, int count, double tip_shift,
+                             const std::optional<Eigen::Vector3d>& aligned_P) {
+  ASSEMBLE_THROW_UNLESS(count >= 1 && index >= 0 && (index < count || (index == count && aligned_P)),
                         "approach {} of {} does not exist", index, count);
   const Eigen::Vector3d x = pair.axis();
-  Eigen::Vector3d t1, t2;
-  OrthonormalTangents(x, &t1, &t2);
-  const double angle = 2 * std::numbers::pi * index / count;
-  const Eigen::Vector3d z = std::cos(angle) * t1 + std::sin(angle) * t2;
+  Eigen::Vector3d z;
+  if (index == count) {
+    z = *aligned_P;
+    ASSEMBLE_THROW_UNLESS(std::abs(z.dot(x)) < 1e-6 && std::abs(z.norm() - 1) < 1e-6,
+                          "an aligned approach must be a unit vector across the closing axis");
+  } else {
+    Eigen::Vector3d t1, t2;
+    OrthonormalTangents(x, &t1, &t2);
+    const double angle = 2 * std::numbers::pi * index / count;
+    z = std::cos(angle) * t1 + std::sin(angle) * t2;
+  }
   Eigen::Isometry3d X_PG = Eigen::Isometry3d::Identity();
   X_PG.linear().col(0) = x;
   X_PG.linear().col(1) = z.cross(x);
   X_PG.linear().col(2) = z;
-  X_PG.translation() = 0.5 * (pair.points[0] + pair.points[1]);
+  ASSEMBLE_THROW_UNLESS(tip_shift >= 0 && std::isfinite(tip_shift), "tip shift {} must be >= 0",
+                        tip_shift);
+  X_PG.translation() = 0.5 * (pair.points[0] + pair.points[1]) - tip_shift * z;
   return X_PG;
 }
 
@@ -185,13 +203,16 @@ std::array<ToolBox, 3> GripperBoxes(const GraspPair& pair, const Eigen::Isometry
   const Eigen::Vector3d z = X_PG.linear().col(2);
   const double half_w = gripper.pad_width / 2;
   const double half_h = gripper.pad_height / 2;
+  // A fingertip grasp's shift: the contacts lie this far from the pads' centre towards the tips.
+  const double shift = std::abs(z.dot(0.5 * (pair.points[0] + pair.points[1]) - X_PG.translation()));
   // Set-back of a pad's inner face from its contact, along the closing axis: the pad's corners
-  // (±half_w along y, ±half_h along z) sit at set_back·cos θ − half_w|y·n| − half_h|z·n| above the
-  // tangent plane (θ the angle between the axis and the normal); make that the standoff.
+  // (±half_w along y, at most half_h + shift from the contact along z) sit at
+  // set_back·cos θ − half_w|y·n| − (half_h + shift)|z·n| above the tangent plane (θ the angle
+  // between the axis and the normal); make that the standoff.
   auto set_back = [&](const Eigen::Vector3d& normal) {
     const double cos_theta = std::max(std::abs(x.dot(normal)), 1e-3);
     return (gripper.standoff + half_w * std::abs(y.dot(normal)) +
-            half_h * std::abs(z.dot(normal))) /
+            (half_h + shift) * std::abs(z.dot(normal))) /
            cos_theta;
   };
   const double half_width = pair.width / 2;

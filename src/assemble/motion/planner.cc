@@ -232,20 +232,31 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
     }
   }
   // Straight lifts off the table: from the resting pose, and down to the goal when it is near
-  // the table (the base part, parts assembled on the table), by at least the validity step and 1 %
-  // of the diagonal, where that is free. RRT-Connect then starts and ends clear of the table, which
-  // a discrete check at any resolution cannot guarantee for poses that touch it.
-  const double lift = std::max(step, 0.01 * diagonal);
-  const Eigen::Isometry3d up_lift(Eigen::Translation3d(lift * table.up_W));
-  const auto lifted = [&](const Eigen::Isometry3d& X, bool include_assembled) -> Eigen::Isometry3d {
-    const Eigen::Isometry3d X_up = up_lift * X;
-    return SegmentHit(scene, shape, X, X_up, step, include_assembled) ? X : X_up;
+  // the table (the base part, parts assembled on the table), where that is free. RRT-Connect then
+  // starts and ends clear of the table, which a discrete check at any resolution cannot guarantee
+  // for poses that touch it. The lift is the part's radius when that is free, so that RRT-Connect
+  // may turn the part any way at once without bringing it (or the fingers holding its edge) back
+  // down to the table; else at least the validity step and 1 % of the diagonal.
+  const double low_lift = std::max(step, 0.01 * diagonal);
+  const double lift = std::max(low_lift, shape.radius);
+  const auto lifted = [&](const Eigen::Isometry3d& X, bool include_assembled,
+                          bool high) -> Eigen::Isometry3d {
+    for (const double height : {high ? lift : low_lift, low_lift}) {
+      const Eigen::Isometry3d X_up = Eigen::Translation3d(height * table.up_W) * X;
+      if (!SegmentHit(scene, shape, X, X_up, step, include_assembled)) return X_up;
+    }
+    return X;
   };
   double goal_height = INFINITY;
   for (const Eigen::Vector3d& v : shape.hull_vertices_P)
     goal_height = std::min(goal_height, table.HeightOf(X_goal * v));
-  const Eigen::Isometry3d X_free_start = lifted(X_start, true);
-  const Eigen::Isometry3d X_free_goal = goal_height < lift ? lifted(X_goal, true) : X_goal;
+  // The insertion start of a non-base part is only raised off the table by the low lift: a high
+  // lift there would stand in for the removal path the sequence level found.
+  const Eigen::Isometry3d X_free_start = lifted(X_start, true, true);
+  const Eigen::Isometry3d X_free_goal =
+      goal_height < low_lift || (removal.empty() && goal_height < lift)
+          ? lifted(X_goal, true, removal.empty())
+          : X_goal;
 
   // The SE(3) space of the planning frame C. Bounds: every obstacle, both endpoints, plus the
   // part's radius and a margin; positions below the table plane are cut off when up is an axis.

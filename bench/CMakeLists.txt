@@ -44,7 +44,17 @@ target_link_libraries(bench_geometry PRIVATE
 set_target_properties(bench_load bench_disassembly bench_contact bench_plan bench_geometry PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 
+# bench_dataset: storage layouts and `assemble dataset` blueprints/s (per thread).
+add_executable(bench_dataset bench_dataset.cc)
+target_link_libraries(bench_dataset PRIVATE assemble::dataset assemble_bench_util assemble_build_flags)
+target_compile_definitions(bench_dataset PRIVATE ASSEMBLE_ASSEMBLIES_DIR="${_assemble_assemblies_dir}"
+  ASSEMBLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+set_target_properties(bench_dataset PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+
 if(ASSEMBLE_BUILD_TESTS)
+  add_test(NAME bench_dataset_smoke COMMAND bench_dataset --time-limit 60
+           ${PROJECT_SOURCE_DIR}/examples/beam)
+  set_tests_properties(bench_dataset_smoke PROPERTIES LABELS bench)
   add_test(NAME bench_geometry_smoke COMMAND bench_geometry --benchmark_min_time=0.01)
   add_test(NAME bench_load_smoke COMMAND bench_load ${PROJECT_SOURCE_DIR}/examples/beam)
   add_test(NAME bench_disassembly_smoke COMMAND bench_disassembly --time-limit 60

@@ -91,3 +91,20 @@ assemble_add_test(real_motion_test SOURCES motion/real_assemblies_motion_test.cc
 assemble_add_test(dataset_test SOURCES dataset/blueprint_test.cc LABELS unit DEPS assemble::dataset)
 assemble_add_test(dataset_reader_test SOURCES dataset/reader_test.cc LABELS unit
   DEPS assemble::dataset)
+# The dataset builder: BuilderTest.* are fast, BuilderSlowTest.* enumerate several blueprints
+# (and every permutation by hand); the CLI test kills a run and compares 1 process to 2 MPI ranks.
+add_executable(dataset_builder_test dataset/builder_test.cc)
+target_link_libraries(dataset_builder_test PRIVATE assemble::dataset assemble::io assemble_test_util
+  GTest::gtest_main)
+gtest_discover_tests(dataset_builder_test TEST_FILTER "BuilderTest.*" PROPERTIES LABELS unit
+  DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(dataset_builder_test TEST_FILTER "BuilderSlowTest.*" PROPERTIES LABELS slow
+  DISCOVERY_TIMEOUT 60)
+add_executable(dataset_cli_test dataset/dataset_cli_test.cc)
+target_link_libraries(dataset_cli_test PRIVATE assemble::dataset assemble_test_util
+  GTest::gtest_main)
+add_dependencies(dataset_cli_test assemble)
+gtest_discover_tests(dataset_cli_test TEST_FILTER "DatasetCliTest.*" PROPERTIES LABELS unit
+  DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(dataset_cli_test TEST_FILTER "DatasetCliSlowTest.*" PROPERTIES LABELS slow
+  DISCOVERY_TIMEOUT 60)

@@ -41,6 +41,14 @@ inline std::vector<std::pair<std::string, TriangleMesh>> CupPeg(bool with_block,
   return parts;
 }
 
+/// Two cup-and-peg pairs side by side (4 parts): each cup before its peg, 6 sequences.
+inline std::vector<std::pair<std::string, TriangleMesh>> TwoCupPegs() {
+  std::vector<std::pair<std::string, TriangleMesh>> parts;
+  for (const auto& [id, mesh] : CupPeg(false, 0)) parts.push_back({id + "A", mesh});
+  for (const auto& [id, mesh] : CupPeg(false, 60)) parts.push_back({id + "B", mesh});
+  return parts;
+}
+
 /// A base plate with `levels` boxes stacked on it (each shifted a little), and optionally a small
 /// block beside the stack: many orders are feasible, so these make longer enumerations.
 inline std::vector<std::pair<std::string, TriangleMesh>> Stack(int levels, bool side_block) {

@@ -118,7 +118,7 @@ TEST(BuilderSlowTest, LabelsAgreeWithEveryPermutationCheckedByTheOracle) {
   }
 }
 
-TEST(BuilderTest, FailingBlueprintsAreRecordedAndSkipped) {
+TEST(BuilderSlowTest, FailingBlueprintsAreRecordedAndSkipped) {
   testing::TempDir dir;
   WriteBlueprint(dir / "corpus" / "cup2", CupPeg(false));
   WriteBlueprint(dir / "corpus" / "cup3", CupPeg(true));
@@ -175,7 +175,7 @@ TEST(BuilderSlowTest, SameResultForAnyNumberOfThreadsAndSeedsMatter) {
   EXPECT_EQ(c.blueprint(0).feasible_states, a.blueprint(0).feasible_states);
 }
 
-TEST(BuilderTest, CapsSamplesPerBlueprintWithItsSeed) {
+TEST(BuilderSlowTest, CapsSamplesPerBlueprintWithItsSeed) {
   testing::TempDir dir;
   WriteBlueprint(dir / "cup3", CupPeg(true));
   BuildOptions options = SmallOptions(dir / "out", {dir / "cup3"});

@@ -52,7 +52,12 @@ Runner AddDatasetCommand(CLI::App& app) {
     dataset::ValidateOptions(options);
     InstallInterruptHandler();
     std::optional<dataset::BuildSummary> summary;
-    if (dataset::LaunchedByMpi() && dataset::HaveMpi()) {
+    if (dataset::LaunchedByMpi() && !dataset::HaveMpi()) {
+      // Every rank would build the whole corpus into the same folder.
+      throw InputError("started by mpirun, but this build of assemble has no MPI support (rebuild "
+                       "with libopenmpi-dev installed, or run without mpirun)");
+    }
+    if (dataset::LaunchedByMpi()) {
       summary = dataset::BuildDatasetMpi(options);
       if (!summary) return kExitOk;  // a worker rank: rank 0 reports
     } else {

@@ -275,6 +275,13 @@ std::vector<std::size_t> PrepareRun(const BuildOptions& options,
     }
   }
   if (ec) throw InputError(fmt::format("{}: cannot list the folder: {}", work.string(), ec.message()));
+  // And the top-level files' temporaries (WriteFileAtomically names them `<file>.tmp<pid>`).
+  for (fs::directory_iterator it(options.out, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    for (const char* file : {kOptionsFile, kSummaryFile, internal::kIndexFile}) {
+      if (name.starts_with(std::string(file) + ".tmp")) temporaries.push_back(it->path());
+    }
+  }
   for (const fs::path& path : temporaries) fs::remove(path, ec);
   std::vector<std::size_t> pending;
   for (std::size_t k = 0; k < sources.size(); ++k) {

@@ -85,6 +85,11 @@ BuildSummary Coordinate(const BuildOptions& options, int size) {
   } catch (const InputError& e) {
     status = 2;
     error = e.what();
+  } catch (...) {
+    // Tell the workers before this rank fails, or they would wait for work forever.
+    status = 3;
+    for (int r = 1; r < size; ++r) MPI_Send(&status, 1, MPI_INT, r, kTagStatus, MPI_COMM_WORLD);
+    throw;
   }
   for (int r = 1; r < size; ++r) MPI_Send(&status, 1, MPI_INT, r, kTagStatus, MPI_COMM_WORLD);
   if (status != 0) throw InputError(error);
@@ -200,7 +205,13 @@ std::optional<BuildSummary> BuildDatasetMpi(const BuildOptions& options) {
   const MpiSession session;
   if (session.size < 2) return BuildDataset(options);  // a singleton: no workers to hand out to
   if (session.rank == 0) return Coordinate(options, session.size);
-  Work(options, session);
+  try {
+    Work(options, session);
+  } catch (const std::exception& e) {
+    // The coordinator waits for this rank's lanes: end the whole job instead of hanging.
+    std::fprintf(stderr, "error: rank %d: %s\n", session.rank, e.what());
+    MPI_Abort(MPI_COMM_WORLD, 2);
+  }
   return std::nullopt;
 }
 

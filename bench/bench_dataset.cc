@@ -6,13 +6,13 @@
 //     with 1 thread and with every core.
 //
 //   bench_dataset [--time-limit S] [--storage-only] [CORPUS...]
+#include <fmt/format.h>
+
 #include <cstdio>
 #include <cstring>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "assemble/common/rng.h"
 #include "assemble/common/timer.h"
@@ -34,10 +34,12 @@ BlueprintRecord RealisticRecord(int index) {
   r.units = "mm";
   r.num_parts = 8;
   r.target.resize(1024, 6);
-  for (Eigen::Index k = 0; k < r.target.size(); ++k) r.target.data()[k] = static_cast<float>(rng.Uniform(-1, 1));
+  for (Eigen::Index k = 0; k < r.target.size(); ++k)
+    r.target.data()[k] = static_cast<float>(rng.Uniform(-1, 1));
   for (int i = 0; i < 8; ++i) {
     PointCloud cloud(512, 6);
-    for (Eigen::Index k = 0; k < cloud.size(); ++k) cloud.data()[k] = static_cast<float>(rng.Uniform(-1, 1));
+    for (Eigen::Index k = 0; k < cloud.size(); ++k)
+      cloud.data()[k] = static_cast<float>(rng.Uniform(-1, 1));
     r.part_clouds.push_back(cloud);
     r.poses.push_back(PoseVector::Zero());
   }
@@ -75,9 +77,10 @@ void Storage() {
   const std::uintmax_t shard_bytes = fs::file_size(dir / "shard.h5");
   fs::remove_all(dir);
   std::printf("## Storage: %d blueprints of 8 parts (1024 + 8 × 512 points, 100 states)\n\n", n);
-  std::printf("| layout | write ms/blueprint | read ms/blueprint | KB/blueprint |\n|---|---:|---:|---:|\n");
-  std::printf("| one file per blueprint (work files) | %.2f | %.2f | %.1f |\n", 1e3 * write_files / n,
-              1e3 * read_files / n, files_bytes / 1024.0 / n);
+  std::printf(
+      "| layout | write ms/blueprint | read ms/blueprint | KB/blueprint |\n|---|---:|---:|---:|\n");
+  std::printf("| one file per blueprint (work files) | %.2f | %.2f | %.1f |\n",
+              1e3 * write_files / n, 1e3 * read_files / n, files_bytes / 1024.0 / n);
   std::printf("| one shard of %d | %.2f | %.2f | %.1f |\n\n", n, 1e3 * write_shard / n,
               1e3 * read_shard / n, shard_bytes / 1024.0 / n);
   if (read != 2u * n) std::printf("error: read %zu records\n", read);
@@ -85,16 +88,19 @@ void Storage() {
 
 void Throughput(const std::vector<fs::path>& corpus, double time_limit) {
   const std::size_t cores = static_cast<std::size_t>(std::max(1, bench::UsableCpus()));
-  std::printf("## Throughput (%s, %zu usable cores, --time-limit %.0f s)\n\n", bench::CpuModel().c_str(),
-              cores, time_limit);
-  std::printf("| threads | blueprints | done | failed | sequences | samples | seconds | blueprints/s | per thread |\n");
+  std::printf("## Throughput (%s, %zu usable cores, --time-limit %.0f s)\n\n",
+              bench::CpuModel().c_str(), cores, time_limit);
+  std::printf(
+      "| threads | blueprints | done | failed | sequences | samples | seconds | blueprints/s | per "
+      "thread |\n");
   std::printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   std::vector<std::size_t> thread_counts = {1};
   if (cores > 1) thread_counts.push_back(cores);
   for (std::size_t threads : thread_counts) {
     BuildOptions options;
     options.corpus = corpus;
-    options.out = fs::temp_directory_path() / fmt::format("bench_dataset_run_{}_{}", ::getpid(), threads);
+    options.out =
+        fs::temp_directory_path() / fmt::format("bench_dataset_run_{}_{}", ::getpid(), threads);
     options.time_limit_s = time_limit;
     options.threads = threads;
     const BuildSummary s = BuildDataset(options);

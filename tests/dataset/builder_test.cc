@@ -1,10 +1,10 @@
 #include "assemble/dataset/builder.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <map>
 #include <numeric>
-
-#include <gtest/gtest.h>
 
 #include "assemble/common/error.h"
 #include "assemble/dataset/reader.h"
@@ -136,7 +136,8 @@ TEST(BuilderSlowTest, FailingBlueprintsAreRecordedAndSkipped) {
   ASSERT_EQ(dataset.failures().size(), 1u);
   EXPECT_EQ(dataset.failures()[0].id, "broken");
   EXPECT_EQ(dataset.failures()[0].reason, "load");
-  EXPECT_NE(dataset.failures()[0].message.find("b.obj"), std::string::npos) << dataset.failures()[0].message;
+  EXPECT_NE(dataset.failures()[0].message.find("b.obj"), std::string::npos)
+      << dataset.failures()[0].message;
   // Two-part blueprints are kept, their samples pose-only.
   for (const Sample& s : dataset.samples(Split::kAll)) {
     EXPECT_EQ(s.pose_only, dataset.blueprint(s.blueprint).id == "cup2");
@@ -151,7 +152,8 @@ TEST(BuilderSlowTest, FailingBlueprintsAreRecordedAndSkipped) {
   ExpectSameDataset(dataset, Dataset::Open(dir / "out"));
   // A rerun with other record options is refused.
   options.seed = 7;
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(BuildDataset(options), InputError, "options.json: this folder was written with seed = 1");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(BuildDataset(options), InputError,
+                                 "options.json: this folder was written with seed = 1");
 }
 
 TEST(BuilderSlowTest, SameResultForAnyNumberOfThreadsAndSeedsMatter) {
@@ -187,21 +189,25 @@ TEST(BuilderSlowTest, CapsSamplesPerBlueprintWithItsSeed) {
   const BlueprintOutcome capped = ProcessBlueprint(source, options);
   ASSERT_EQ(capped.record.feasible_states.size(), 3u);
   EXPECT_EQ(capped.num_feasible_states, all.record.feasible_states.size());
-  EXPECT_TRUE(std::is_sorted(capped.record.feasible_states.begin(), capped.record.feasible_states.end()));
+  EXPECT_TRUE(
+      std::is_sorted(capped.record.feasible_states.begin(), capped.record.feasible_states.end()));
   for (std::size_t k = 0; k < 3; ++k) {
     const auto it = std::find(all.record.feasible_states.begin(), all.record.feasible_states.end(),
                               capped.record.feasible_states[k]);
     ASSERT_NE(it, all.record.feasible_states.end());
-    EXPECT_EQ(capped.record.next_parts[k], all.record.next_parts[it - all.record.feasible_states.begin()]);
+    EXPECT_EQ(capped.record.next_parts[k],
+              all.record.next_parts[it - all.record.feasible_states.begin()]);
   }
-  EXPECT_EQ(ProcessBlueprint(source, options).record.feasible_states, capped.record.feasible_states);
+  EXPECT_EQ(ProcessBlueprint(source, options).record.feasible_states,
+            capped.record.feasible_states);
 }
 
 TEST(BuilderTest, FindsBlueprintsAndTheirFamilies) {
   testing::TempDir dir;
   WriteBlueprint(dir / "gen" / "000002", CupPeg(false));
   WriteBlueprint(dir / "gen" / "000001", CupPeg(true));
-  testing::WriteFile(dir / "gen" / "000001" / "blueprint.json", R"({"family": "peg_in_hole", "seed": 4})");
+  testing::WriteFile(dir / "gen" / "000001" / "blueprint.json",
+                     R"({"family": "peg_in_hole", "seed": 4})");
   testing::WriteFile(dir / "gen" / "notes.txt", "ignored: not a folder");
   WriteBlueprint(dir / "single", CupPeg(false));
   const std::vector<BlueprintSource> sources = FindBlueprints({dir / "gen", dir / "single"});
@@ -214,9 +220,11 @@ TEST(BuilderTest, FindsBlueprintsAndTheirFamilies) {
   // The loader ignores blueprint.json beside the meshes.
   EXPECT_EQ(io::LoadAssembly(dir / "gen" / "000001").assembly.num_parts(), 3u);
 
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(FindBlueprints({dir / "nope"}), InputError, "nope: no such corpus folder");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(FindBlueprints({dir / "nope"}), InputError,
+                                 "nope: no such corpus folder");
   fs::create_directories(dir / "empty");
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(FindBlueprints({dir / "empty"}), InputError, "empty: no assemblies in it");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(FindBlueprints({dir / "empty"}), InputError,
+                                 "empty: no assemblies in it");
   ASSEMBLE_EXPECT_THROWS_MESSAGE(FindBlueprints({dir / "gen", dir / "gen" / "000001"}), InputError,
                                  "blueprint id '000001' is also");
   testing::WriteFile(dir / "gen" / "000002" / "blueprint.json", R"({"family": 3})");

@@ -1,5 +1,7 @@
 // `assemble dataset` as a user runs it: bad input, a run killed with SIGKILL and resumed, and a
 // two-rank MPI run, each compared with an uninterrupted single-process run.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -7,9 +9,6 @@
 #include <chrono>
 #include <cstdlib>
 #include <thread>
-
-#include <fmt/format.h>
-#include <gtest/gtest.h>
 
 #include "assemble/dataset/reader.h"
 #include "tests/dataset/corpus_util.h"
@@ -39,9 +38,12 @@ TEST(DatasetCliTest, BadInputExitsTwoWithOneLine) {
                  "missing: no such corpus folder");
   WriteBlueprint(dir / "corpus" / "cup2", CupPeg(false));
   const std::string corpus = (dir / "corpus").string();
-  ExpectBadInput(RunCommand(Assemble("dataset " + corpus + out + " --time-limit -3")), "--time-limit");
-  ExpectBadInput(RunCommand(Assemble("dataset " + corpus + out + " --part-points 0")), "--part-points");
-  ExpectBadInput(RunCommand(Assemble("dataset " + corpus + out + " --test-count -2")), "--test-count");
+  ExpectBadInput(RunCommand(Assemble("dataset " + corpus + out + " --time-limit -3")),
+                 "--time-limit");
+  ExpectBadInput(RunCommand(Assemble("dataset " + corpus + out + " --part-points 0")),
+                 "--part-points");
+  ExpectBadInput(RunCommand(Assemble("dataset " + corpus + out + " --test-count -2")),
+                 "--test-count");
   // Options CLI11 cannot parse are usage errors: exit 2 too.
   EXPECT_EQ(RunCommand(Assemble("dataset " + corpus + out + " --threads many")).exit_code, 2);
   EXPECT_EQ(RunCommand(Assemble("dataset " + corpus)).exit_code, 2);  // no -o
@@ -61,7 +63,8 @@ class DatasetCliSlowTest : public ::testing::Test {
       WriteBlueprint(Corpus() / fmt::format("cup2_{}", k), CupPeg(false, 3.0 * k));
     }
     WriteBrokenBlueprint(Corpus() / "broken");
-    reference_ = RunCommand(Assemble("dataset " + Corpus().string() + " -o " + Reference().string() + Options()));
+    reference_ = RunCommand(
+        Assemble("dataset " + Corpus().string() + " -o " + Reference().string() + Options()));
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -69,7 +72,9 @@ class DatasetCliSlowTest : public ::testing::Test {
   }
   static fs::path Corpus() { return dir_->path() / "corpus"; }
   static fs::path Reference() { return dir_->path() / "reference"; }
-  static std::string Options() { return " --threads 1 --target-points 256 --part-points 64 --test-count 2 --seed 5"; }
+  static std::string Options() {
+    return " --threads 1 --target-points 256 --part-points 64 --test-count 2 --seed 5";
+  }
 
   static void ExpectSameAsReference(const fs::path& out) {
     ASSERT_EQ(reference_.exit_code, 0) << reference_.err;
@@ -82,7 +87,8 @@ class DatasetCliSlowTest : public ::testing::Test {
       const BlueprintRecord& y = b.blueprint(k);
       EXPECT_EQ(x.id, y.id);
       EXPECT_EQ(x.target, y.target) << x.id;
-      for (std::size_t i = 0; i < x.part_clouds.size(); ++i) EXPECT_EQ(x.part_clouds[i], y.part_clouds.at(i)) << x.id;
+      for (std::size_t i = 0; i < x.part_clouds.size(); ++i)
+        EXPECT_EQ(x.part_clouds[i], y.part_clouds.at(i)) << x.id;
       EXPECT_EQ(x.feasible_states, y.feasible_states) << x.id;
       EXPECT_EQ(x.next_parts, y.next_parts) << x.id;
       EXPECT_EQ(a.is_test(k), b.is_test(k)) << x.id;
@@ -110,12 +116,15 @@ CommandResult DatasetCliSlowTest::reference_;
 
 TEST_F(DatasetCliSlowTest, UninterruptedRunPrintsTheSummary) {
   ASSERT_EQ(reference_.exit_code, 0) << reference_.err;
-  EXPECT_NE(reference_.out.find("blueprints  8 done, 1 failed (load 1)"), std::string::npos) << reference_.out;
+  EXPECT_NE(reference_.out.find("blueprints  8 done, 1 failed (load 1)"), std::string::npos)
+      << reference_.out;
   EXPECT_NE(reference_.out.find("| <= 3 steps | 8 |"), std::string::npos) << reference_.out;
-  EXPECT_NE(reference_.out.find("split       train 6 blueprints"), std::string::npos) << reference_.out;
+  EXPECT_NE(reference_.out.find("split       train 6 blueprints"), std::string::npos)
+      << reference_.out;
   EXPECT_NE(reference_.out.find("blueprints/s"), std::string::npos);
   // A rerun finds everything finished.
-  const CommandResult again = RunCommand(Assemble("dataset " + Corpus().string() + " -o " + Reference().string() + Options()));
+  const CommandResult again = RunCommand(
+      Assemble("dataset " + Corpus().string() + " -o " + Reference().string() + Options()));
   EXPECT_EQ(again.exit_code, 0) << again.err;
   EXPECT_NE(again.out.find("0 finished, 9 already finished"), std::string::npos) << again.out;
 }
@@ -127,7 +136,8 @@ TEST_F(DatasetCliSlowTest, KilledRunResumesToTheSameSamples) {
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", ("exec " + command + " >/dev/null 2>&1").c_str(), static_cast<char*>(nullptr));
+    execl("/bin/sh", "sh", "-c", ("exec " + command + " >/dev/null 2>&1").c_str(),
+          static_cast<char*>(nullptr));
     _exit(127);
   }
   // Kill it once two blueprints are finished.
@@ -167,10 +177,12 @@ TEST_F(DatasetCliSlowTest, TwoMpiRanksEqualOneProcess) {
   // As root Open MPI needs the two ALLOW variables; 2 ranks on fewer cores need oversubscribe;
   // keep its transports on loopback and shared memory (DEPENDENCIES.md Part 2 §6).
   const std::string env =
-      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+      "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+      "OMPI_MCA_rmaps_base_oversubscribe=1 "
       "OMPI_MCA_btl=self,vader OMPI_MCA_oob_tcp_if_include=lo OMPI_MCA_btl_tcp_if_include=lo ";
-  const CommandResult r = RunCommand(env + "mpirun -n 2 " +
-                                     Assemble("dataset " + Corpus().string() + " -o " + out.string() + Options()));
+  const CommandResult r =
+      RunCommand(env + "mpirun -n 2 " +
+                 Assemble("dataset " + Corpus().string() + " -o " + out.string() + Options()));
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("2 processes"), std::string::npos) << r.out;
   ExpectSameAsReference(out);

@@ -1,10 +1,10 @@
 #include "assemble/dataset/reader.h"
 
-#include <algorithm>
-#include <map>
-
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
 
 #include "assemble/common/error.h"
 #include "assemble/common/rng.h"
@@ -28,10 +28,12 @@ BlueprintRecord RandomRecord(const std::string& id, std::uint32_t parts, std::ui
   record.units = "mm";
   record.num_parts = parts;
   record.target.resize(static_cast<Eigen::Index>(40 + seed % 7), 6);
-  for (Eigen::Index k = 0; k < record.target.size(); ++k) record.target.data()[k] = static_cast<float>(rng.Uniform(-1, 1));
+  for (Eigen::Index k = 0; k < record.target.size(); ++k)
+    record.target.data()[k] = static_cast<float>(rng.Uniform(-1, 1));
   for (std::uint32_t i = 0; i < parts; ++i) {
     PointCloud cloud(static_cast<Eigen::Index>(10 + i), 6);
-    for (Eigen::Index k = 0; k < cloud.size(); ++k) cloud.data()[k] = static_cast<float>(rng.Uniform(-1, 1));
+    for (Eigen::Index k = 0; k < cloud.size(); ++k)
+      cloud.data()[k] = static_cast<float>(rng.Uniform(-1, 1));
     record.part_clouds.push_back(cloud);
     PoseVector pose;
     for (int k = 0; k < 6; ++k) pose[k] = static_cast<float>(rng.Uniform(-2, 2));
@@ -41,10 +43,12 @@ BlueprintRecord RandomRecord(const std::string& id, std::uint32_t parts, std::ui
   record.feasible_states.push_back(0);
   for (int k = 0; k < 5; ++k) record.feasible_states.push_back(rng.UniformIndex(all));  // never all
   std::sort(record.feasible_states.begin(), record.feasible_states.end());
-  record.feasible_states.erase(std::unique(record.feasible_states.begin(), record.feasible_states.end()),
-                               record.feasible_states.end());
+  record.feasible_states.erase(
+      std::unique(record.feasible_states.begin(), record.feasible_states.end()),
+      record.feasible_states.end());
   for (PartBits state : record.feasible_states) {
-    record.next_parts.push_back((rng.Next() & all & ~state) | (PartBits{1} << std::countr_one(state)));
+    record.next_parts.push_back((rng.Next() & all & ~state) |
+                                (PartBits{1} << std::countr_one(state)));
   }
   record.num_sequences = static_cast<double>(1 + seed % 11);
   return record;
@@ -69,7 +73,8 @@ void ExpectSameRecord(const BlueprintRecord& a, const BlueprintRecord& b) {
 std::vector<BlueprintRecord> SomeRecords(std::size_t count) {
   std::vector<BlueprintRecord> records;
   for (std::size_t k = 0; k < count; ++k) {
-    records.push_back(RandomRecord(fmt::format("bp{:03d}", k), static_cast<std::uint32_t>(2 + k % 5), 100 + k));
+    records.push_back(
+        RandomRecord(fmt::format("bp{:03d}", k), static_cast<std::uint32_t>(2 + k % 5), 100 + k));
   }
   return records;
 }
@@ -113,9 +118,11 @@ TEST(ShardTest, EmptyRecordPartsRoundTrip) {
 
 TEST(ShardTest, BadFilesNameTheFile) {
   testing::TempDir dir;
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(internal::ReadShard(dir / "none.h5"), InputError, "none.h5: no such");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(internal::ReadShard(dir / "none.h5"), InputError,
+                                 "none.h5: no such");
   testing::WriteFile(dir / "junk.h5", "not hdf5 at all");
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(internal::ReadShard(dir / "junk.h5"), InputError, "junk.h5: not an HDF5");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(internal::ReadShard(dir / "junk.h5"), InputError,
+                                 "junk.h5: not an HDF5");
   // A truncated shard.
   const BlueprintRecord record = RandomRecord("x", 3, 1);
   internal::WriteShard(dir / "ok.h5", {&record}, "");
@@ -204,7 +211,8 @@ TEST(DatasetTest, SplitRuleIsTheHashOrder) {
   // Independent of the order the ids come in.
   std::vector<std::string> reversed(ids.rbegin(), ids.rend());
   const std::vector<bool> split_reversed = TestSplit(reversed, 7);
-  for (std::size_t k = 0; k < ids.size(); ++k) EXPECT_EQ(split[k], split_reversed[ids.size() - 1 - k]);
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    EXPECT_EQ(split[k], split_reversed[ids.size() - 1 - k]);
   // Known answers, computed with the Python snippet in docs/formats.md.
   EXPECT_EQ(IdHash(""), 0xf52a15e9a9b5e89bull);
   EXPECT_EQ(IdHash("beam"), 0xba2835664c107c8cull);
@@ -218,16 +226,20 @@ TEST(DatasetTest, SplitRuleIsTheHashOrder) {
 
 TEST(DatasetTest, BadFoldersNameTheFile) {
   testing::TempDir dir;
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(Dataset::Open(dir / "missing"), InputError, "missing: no such dataset folder");
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(Dataset::Open(dir.path()), InputError, "index.json: no dataset index");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(Dataset::Open(dir / "missing"), InputError,
+                                 "missing: no such dataset folder");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(Dataset::Open(dir.path()), InputError,
+                                 "index.json: no dataset index");
   testing::WriteFile(dir / "index.json", "{\"format\": ");
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(Dataset::Open(dir.path()), InputError, "index.json: malformed JSON");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(Dataset::Open(dir.path()), InputError,
+                                 "index.json: malformed JSON");
   testing::WriteFile(dir / "index.json", R"({"format": "something-else"})");
   ASSEMBLE_EXPECT_THROWS_MESSAGE(Dataset::Open(dir.path()), InputError, "not a dataset index");
   const std::vector<BlueprintRecord> records = SomeRecords(3);
   WriteDataset(dir.path(), Contents(records, 1, 10));
   fs::remove(dir / "train-00000.h5");
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(Dataset::Open(dir.path()), InputError, "train-00000.h5: no such shard");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(Dataset::Open(dir.path()), InputError,
+                                 "train-00000.h5: no such shard");
 }
 
 }  // namespace

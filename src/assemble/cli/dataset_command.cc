@@ -27,21 +27,26 @@ Runner AddDatasetCommand(CLI::App& app) {
   cmd->add_option("corpus", args->corpus,
                   "Assembly folders, or folders of assembly folders (one level)")
       ->required();
-  cmd->add_option("-o,--out", args->out, "Output folder (rerun the same command to resume)")->required();
+  cmd->add_option("-o,--out", args->out, "Output folder (rerun the same command to resume)")
+      ->required();
   dataset::BuildOptions& o = args->options;
-  cmd->add_option("--seed", o.seed, "Seed; each blueprint's own seed comes from it and its id (default 1)");
+  cmd->add_option("--seed", o.seed,
+                  "Seed; each blueprint's own seed comes from it and its id (default 1)");
   cmd->add_option("--time-limit", o.time_limit_s,
                   "Seconds per blueprint for the enumeration (default 120)");
-  cmd->add_option("--max-states", o.max_states, "States per blueprint before giving up (default 200000)");
-  cmd->add_option("--test-count", args->test_count,
-                  "Blueprints held out for testing (default 500, or a tenth of the corpus when smaller)");
+  cmd->add_option("--max-states", o.max_states,
+                  "States per blueprint before giving up (default 200000)");
+  cmd->add_option(
+      "--test-count", args->test_count,
+      "Blueprints held out for testing (default 500, or a tenth of the corpus when smaller)");
   cmd->add_option("--target-points", o.target_points, "Points in the target cloud (default 1024)");
   cmd->add_option("--part-points", o.part_points, "Points per part cloud (default 512)");
   cmd->add_option("--max-samples-per-blueprint", o.max_samples_per_blueprint,
                   "Keep at most K feasible partial assemblies per blueprint, chosen with its seed "
                   "(default 0: all)");
   cmd->add_option("--threads", o.threads, "Worker threads per process (default 0: every core)");
-  cmd->add_option("--shard-blueprints", o.shard_blueprints, "Blueprints per shard file (default 1024)");
+  cmd->add_option("--shard-blueprints", o.shard_blueprints,
+                  "Blueprints per shard file (default 1024)");
   return [args] {
     dataset::BuildOptions options = args->options;
     for (const std::string& c : args->corpus) options.corpus.emplace_back(c);
@@ -54,8 +59,9 @@ Runner AddDatasetCommand(CLI::App& app) {
     std::optional<dataset::BuildSummary> summary;
     if (dataset::LaunchedByMpi() && !dataset::HaveMpi()) {
       // Every rank would build the whole corpus into the same folder.
-      throw InputError("started by mpirun, but this build of assemble has no MPI support (rebuild "
-                       "with libopenmpi-dev installed, or run without mpirun)");
+      throw InputError(
+          "started by mpirun, but this build of assemble has no MPI support (rebuild "
+          "with libopenmpi-dev installed, or run without mpirun)");
     }
     if (dataset::LaunchedByMpi()) {
       summary = dataset::BuildDatasetMpi(options);

@@ -1,18 +1,18 @@
 #include "assemble/dataset/builder.h"
 
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <fstream>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
-
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "assemble/common/error.h"
 #include "assemble/common/interrupt.h"
@@ -50,10 +50,12 @@ json ReadJson(const fs::path& path) {
 
 bool IsAssemblyFolder(const fs::path& folder) {
   std::error_code ec;
-  if (fs::exists(folder / "assembly.json", ec) || fs::exists(folder / "config.json", ec)) return true;
+  if (fs::exists(folder / "assembly.json", ec) || fs::exists(folder / "config.json", ec))
+    return true;
   for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
     std::error_code file_ec;
-    if (it->is_regular_file(file_ec) && io::IsMeshExtension(it->path().extension().string())) return true;
+    if (it->is_regular_file(file_ec) && io::IsMeshExtension(it->path().extension().string()))
+      return true;
   }
   return false;
 }
@@ -110,14 +112,16 @@ int Band(std::uint32_t num_parts) { return num_parts <= 3 ? 0 : num_parts <= 7 ?
 void ValidateOptions(const BuildOptions& o) {
   ASSEMBLE_INPUT_UNLESS(!o.corpus.empty(), "no corpus folder given");
   ASSEMBLE_INPUT_UNLESS(!o.out.empty(), "-o: an output folder is required");
-  ASSEMBLE_INPUT_UNLESS(std::isfinite(o.time_limit_s) && o.time_limit_s > 0 && o.time_limit_s <= 1e6,
-                        "--time-limit: expected seconds in (0, 1e6], got {}", o.time_limit_s);
+  ASSEMBLE_INPUT_UNLESS(
+      std::isfinite(o.time_limit_s) && o.time_limit_s > 0 && o.time_limit_s <= 1e6,
+      "--time-limit: expected seconds in (0, 1e6], got {}", o.time_limit_s);
   ASSEMBLE_INPUT_UNLESS(o.target_points >= 1 && o.target_points <= 1000000,
                         "--target-points: expected 1 to 1000000, got {}", o.target_points);
   ASSEMBLE_INPUT_UNLESS(o.part_points >= 1 && o.part_points <= 100000,
                         "--part-points: expected 1 to 100000, got {}", o.part_points);
   ASSEMBLE_INPUT_UNLESS(o.max_states >= 1, "--max-states: expected at least 1");
-  ASSEMBLE_INPUT_UNLESS(o.threads <= 4096, "--threads: expected 0 (all cores) to 4096, got {}", o.threads);
+  ASSEMBLE_INPUT_UNLESS(o.threads <= 4096, "--threads: expected 0 (all cores) to 4096, got {}",
+                        o.threads);
   ASSEMBLE_INPUT_UNLESS(o.shard_blueprints >= 1, "--shard-blueprints: expected at least 1");
 }
 
@@ -127,7 +131,8 @@ std::vector<BlueprintSource> FindBlueprints(const std::vector<fs::path>& corpus)
     std::error_code ec;
     if (!fs::exists(argument, ec)) throw InputError(argument.string() + ": no such corpus folder");
     if (!fs::is_directory(argument, ec)) {
-      throw InputError(argument.string() + ": not a folder (give assembly folders or folders of them)");
+      throw InputError(argument.string() +
+                       ": not a folder (give assembly folders or folders of them)");
     }
     std::vector<fs::path> folders;
     if (IsAssemblyFolder(argument)) {
@@ -139,16 +144,20 @@ std::vector<BlueprintSource> FindBlueprints(const std::vector<fs::path>& corpus)
           folders.push_back(it->path());
         }
       }
-      if (ec) throw InputError(fmt::format("{}: cannot list the folder: {}", argument.string(), ec.message()));
+      if (ec)
+        throw InputError(
+            fmt::format("{}: cannot list the folder: {}", argument.string(), ec.message()));
       if (folders.empty()) {
-        throw InputError(argument.string() + ": no assemblies in it (neither part meshes nor assembly folders)");
+        throw InputError(argument.string() +
+                         ": no assemblies in it (neither part meshes nor assembly folders)");
       }
     }
     for (const fs::path& folder : folders) {
       BlueprintSource source;
       source.folder = folder;
       source.id = fs::absolute(folder).lexically_normal().filename().string();
-      if (source.id.empty()) source.id = fs::absolute(folder).lexically_normal().parent_path().filename().string();
+      if (source.id.empty())
+        source.id = fs::absolute(folder).lexically_normal().parent_path().filename().string();
       source.family = FamilyOf(folder);
       sources.push_back(std::move(source));
     }
@@ -157,8 +166,9 @@ std::vector<BlueprintSource> FindBlueprints(const std::vector<fs::path>& corpus)
             [](const BlueprintSource& a, const BlueprintSource& b) { return a.id < b.id; });
   for (std::size_t k = 1; k < sources.size(); ++k) {
     if (sources[k].id == sources[k - 1].id) {
-      throw InputError(fmt::format("{}: blueprint id '{}' is also {} (ids are folder names and must be unique)",
-                                   sources[k].folder.string(), sources[k].id, sources[k - 1].folder.string()));
+      throw InputError(
+          fmt::format("{}: blueprint id '{}' is also {} (ids are folder names and must be unique)",
+                      sources[k].folder.string(), sources[k].id, sources[k - 1].folder.string()));
     }
   }
   return sources;
@@ -194,10 +204,14 @@ BlueprintOutcome ProcessBlueprint(const BlueprintSource& source, const BuildOpti
     const disassembly::DisassemblyResult result =
         disassembly::PlanDisassembly(assembly, oracle, disassembly::AlwaysExecutable{}, planner);
     switch (result.status) {
-      case disassembly::PlanStatus::kSolved: break;
-      case disassembly::PlanStatus::kNoSolution: return fail("no_sequence", result.message);
-      case disassembly::PlanStatus::kTimeLimit: return fail("time_limit", result.message);
-      case disassembly::PlanStatus::kStateLimit: return fail("state_limit", result.message);
+      case disassembly::PlanStatus::kSolved:
+        break;
+      case disassembly::PlanStatus::kNoSolution:
+        return fail("no_sequence", result.message);
+      case disassembly::PlanStatus::kTimeLimit:
+        return fail("time_limit", result.message);
+      case disassembly::PlanStatus::kStateLimit:
+        return fail("state_limit", result.message);
       case disassembly::PlanStatus::kInterrupted:
         outcome.status = BlueprintOutcome::Status::kInterrupted;
         outcome.seconds = watch.ElapsedSeconds();
@@ -225,7 +239,8 @@ BlueprintOutcome ProcessBlueprint(const BlueprintSource& source, const BuildOpti
 
 fs::path WorkFolder(const fs::path& out) { return out / "work"; }
 
-void StoreOutcome(const fs::path& out, const BlueprintSource& source, const BlueprintOutcome& outcome) {
+void StoreOutcome(const fs::path& out, const BlueprintSource& source,
+                  const BlueprintOutcome& outcome) {
   const fs::path work = WorkFolder(out);
   if (outcome.status == BlueprintOutcome::Status::kDone) {
     internal::WriteShard(work / (source.id + ".h5"), {&outcome.record}, "");
@@ -244,7 +259,8 @@ std::vector<std::size_t> PrepareRun(const BuildOptions& options,
   std::error_code ec;
   const fs::path work = WorkFolder(options.out);
   fs::create_directories(work, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create the folder: {}", work.string(), ec.message()));
+  if (ec)
+    throw InputError(fmt::format("{}: cannot create the folder: {}", work.string(), ec.message()));
   const fs::path options_path = options.out / kOptionsFile;
   const json wanted = RecordOptions(options);
   if (fs::exists(options_path, ec)) {
@@ -274,7 +290,8 @@ std::vector<std::size_t> PrepareRun(const BuildOptions& options,
       finished.insert(name.substr(0, name.size() - 3));
     }
   }
-  if (ec) throw InputError(fmt::format("{}: cannot list the folder: {}", work.string(), ec.message()));
+  if (ec)
+    throw InputError(fmt::format("{}: cannot list the folder: {}", work.string(), ec.message()));
   // And the top-level files' temporaries (WriteFileAtomically names them `<file>.tmp<pid>`).
   for (fs::directory_iterator it(options.out, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
@@ -305,7 +322,8 @@ void FinishDataset(const BuildOptions& options, BuildSummary* summary) {
       ids.push_back(name.substr(0, name.size() - 3));
     }
   }
-  if (ec) throw InputError(fmt::format("{}: cannot list the folder: {}", work.string(), ec.message()));
+  if (ec)
+    throw InputError(fmt::format("{}: cannot list the folder: {}", work.string(), ec.message()));
   std::sort(ids.begin(), ids.end());
   std::sort(failure_files.begin(), failure_files.end());
   const std::set<std::string> done(ids.begin(), ids.end());
@@ -323,7 +341,9 @@ void FinishDataset(const BuildOptions& options, BuildSummary* summary) {
   contents.ids = ids;
   contents.load = [&](std::size_t k) {
     std::vector<BlueprintRecord> records = internal::ReadShard(work / (ids[k] + ".h5"));
-    if (records.size() != 1) throw InputError(fmt::format("{}: expected one blueprint", (work / (ids[k] + ".h5")).string()));
+    if (records.size() != 1)
+      throw InputError(
+          fmt::format("{}: expected one blueprint", (work / (ids[k] + ".h5")).string()));
     return std::move(records[0]);
   };
   contents.failures = failures;
@@ -351,27 +371,32 @@ void FinishDataset(const BuildOptions& options, BuildSummary* summary) {
              (s.test_blueprints + options.shard_blueprints - 1) / options.shard_blueprints;
   json failed = json::object();
   for (const auto& [reason, count] : s.failed) failed[reason] = count;
-  const json j = {
-      {"format", "assemble-dataset-summary/1"},
-      {"corpus_blueprints", s.corpus_blueprints},
-      {"already_finished", s.already_finished},
-      {"processed", s.processed},
-      {"interrupted", s.interrupted},
-      {"seconds", s.seconds},
-      {"processes", s.processes},
-      {"threads", s.threads},
-      {"blueprints", s.blueprints},
-      {"failed", failed},
-      {"bands", json::array({{{"steps", "<=3"}, {"blueprints", s.band_blueprints[0]},
-                              {"sequences", s.band_sequences[0]}, {"samples", s.band_samples[0]}},
-                             {{"steps", "4-7"}, {"blueprints", s.band_blueprints[1]},
-                              {"sequences", s.band_sequences[1]}, {"samples", s.band_samples[1]}},
-                             {{"steps", ">7"}, {"blueprints", s.band_blueprints[2]},
-                              {"sequences", s.band_sequences[2]}, {"samples", s.band_samples[2]}}})},
-      {"samples", s.samples},
-      {"pose_only_samples", s.pose_only_samples},
-      {"train", {{"blueprints", s.train_blueprints}, {"samples", s.train_samples}}},
-      {"test", {{"blueprints", s.test_blueprints}, {"samples", s.test_samples}}}};
+  const json j = {{"format", "assemble-dataset-summary/1"},
+                  {"corpus_blueprints", s.corpus_blueprints},
+                  {"already_finished", s.already_finished},
+                  {"processed", s.processed},
+                  {"interrupted", s.interrupted},
+                  {"seconds", s.seconds},
+                  {"processes", s.processes},
+                  {"threads", s.threads},
+                  {"blueprints", s.blueprints},
+                  {"failed", failed},
+                  {"bands", json::array({{{"steps", "<=3"},
+                                          {"blueprints", s.band_blueprints[0]},
+                                          {"sequences", s.band_sequences[0]},
+                                          {"samples", s.band_samples[0]}},
+                                         {{"steps", "4-7"},
+                                          {"blueprints", s.band_blueprints[1]},
+                                          {"sequences", s.band_sequences[1]},
+                                          {"samples", s.band_samples[1]}},
+                                         {{"steps", ">7"},
+                                          {"blueprints", s.band_blueprints[2]},
+                                          {"sequences", s.band_sequences[2]},
+                                          {"samples", s.band_samples[2]}}})},
+                  {"samples", s.samples},
+                  {"pose_only_samples", s.pose_only_samples},
+                  {"train", {{"blueprints", s.train_blueprints}, {"samples", s.train_samples}}},
+                  {"test", {{"blueprints", s.test_blueprints}, {"samples", s.test_samples}}}};
   io::WriteFileAtomically(options.out / kSummaryFile, j.dump(1) + "\n");
 }
 
@@ -441,12 +466,13 @@ std::string FormatSummary(const BuildOptions& options, const BuildSummary& s) {
     failed += count;
     reasons += fmt::format("{}{} {}", reasons.empty() ? "" : ", ", reason, count);
   }
-  text += fmt::format("dataset     {} (seed {}, {} blueprints in the corpus)\n", options.out.string(),
-                      options.seed, s.corpus_blueprints);
+  text += fmt::format("dataset     {} (seed {}, {} blueprints in the corpus)\n",
+                      options.out.string(), options.seed, s.corpus_blueprints);
   text += fmt::format("blueprints  {} done, {} failed{}\n", s.blueprints, failed,
                       reasons.empty() ? "" : " (" + reasons + ")");
   text += fmt::format("this run    {} finished, {} already finished, {} left{}\n", s.processed,
-                      s.already_finished, s.interrupted, s.interrupted ? " (interrupted: rerun to resume)" : "");
+                      s.already_finished, s.interrupted,
+                      s.interrupted ? " (interrupted: rerun to resume)" : "");
   text += "\n| sequence length | blueprints | sequences | samples |\n|---|---:|---:|---:|\n";
   const char* bands[3] = {"<= 3 steps", "4-7 steps", "> 7 steps"};
   double sequences = 0;
@@ -458,12 +484,14 @@ std::string FormatSummary(const BuildOptions& options, const BuildSummary& s) {
   text += fmt::format("| total | {} | {:.0f} | {} |\n\n", s.blueprints, sequences, s.samples);
   text += fmt::format("samples     {} ({} pose-only, from two-part blueprints)\n", s.samples,
                       s.pose_only_samples);
-  text += fmt::format("split       train {} blueprints / {} samples, test {} blueprints / {} samples\n",
-                      s.train_blueprints, s.train_samples, s.test_blueprints, s.test_samples);
+  text +=
+      fmt::format("split       train {} blueprints / {} samples, test {} blueprints / {} samples\n",
+                  s.train_blueprints, s.train_samples, s.test_blueprints, s.test_samples);
   const double rate = s.processed / std::max(s.seconds, 1e-9);
-  text += fmt::format("time        {:.2f} s, {:.3f} blueprints/s ({:.3f} per thread, {} threads, {} process{})\n",
-                      s.seconds, rate, rate / std::max<std::size_t>(s.threads, 1), s.threads,
-                      s.processes, s.processes == 1 ? "" : "es");
+  text += fmt::format(
+      "time        {:.2f} s, {:.3f} blueprints/s ({:.3f} per thread, {} threads, {} process{})\n",
+      s.seconds, rate, rate / std::max<std::size_t>(s.threads, 1), s.threads, s.processes,
+      s.processes == 1 ? "" : "es");
   text += fmt::format("written     {}/index.json, {} shard{}, summary.json\n", options.out.string(),
                       s.shards, s.shards == 1 ? "" : "s");
   return text;

@@ -35,9 +35,9 @@ void ValidateOptions(const BuildOptions& options);
 
 /// One blueprint of the corpus.
 struct BlueprintSource {
-  std::string id;                 ///< the folder's name, unique in the corpus
+  std::string id;  ///< the folder's name, unique in the corpus
   std::filesystem::path folder;
-  std::string family = "real";    ///< from `folder`/blueprint.json when present
+  std::string family = "real";  ///< from `folder`/blueprint.json when present
 };
 
 /// The corpus's blueprints sorted by id. A corpus argument that holds mesh files, assembly.json or
@@ -50,9 +50,10 @@ std::vector<BlueprintSource> FindBlueprints(const std::vector<std::filesystem::p
 struct BlueprintOutcome {
   enum class Status { kDone, kFailed, kInterrupted };
   Status status = Status::kFailed;
-  std::string reason;   ///< kFailed: load, too_many_parts, no_sequence, time_limit, state_limit, error
-  std::string message;  ///< kFailed: one line
-  BlueprintRecord record;          ///< kDone
+  std::string
+      reason;  ///< kFailed: load, too_many_parts, no_sequence, time_limit, state_limit, error
+  std::string message;                  ///< kFailed: one line
+  BlueprintRecord record;               ///< kDone
   std::size_t num_feasible_states = 0;  ///< kDone, before any --max-samples-per-blueprint cap
   double seconds = 0;
 };

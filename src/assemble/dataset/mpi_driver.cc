@@ -1,13 +1,13 @@
 #include "assemble/dataset/mpi_driver.h"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
 #include <string>
 #include <thread>
-
-#include <fmt/format.h>
 
 #include "assemble/common/error.h"
 
@@ -43,8 +43,8 @@ std::optional<BuildSummary> BuildDatasetMpi(const BuildOptions&) {
 
 namespace {
 
-constexpr int kTagStatus = 1;  // rank 0 -> workers: 0 go, 2 bad input
-constexpr int kTagHello = 2;   // worker -> rank 0: its number of lanes
+constexpr int kTagStatus = 1;   // rank 0 -> workers: 0 go, 2 bad input
+constexpr int kTagHello = 2;    // worker -> rank 0: its number of lanes
 constexpr int kTagRequest = 3;  // worker lane -> rank 0: {finished source index or -1, outcome}
 constexpr int kTagReply = 4;    // rank 0 -> worker lane: next source index, or -1 to stop
 
@@ -65,9 +65,12 @@ struct MpiSession {
 
 int OutcomeCode(const BlueprintOutcome& outcome) {
   switch (outcome.status) {
-    case BlueprintOutcome::Status::kDone: return kOutcomeDone;
-    case BlueprintOutcome::Status::kFailed: return kOutcomeFailed;
-    case BlueprintOutcome::Status::kInterrupted: return kOutcomeInterrupted;
+    case BlueprintOutcome::Status::kDone:
+      return kOutcomeDone;
+    case BlueprintOutcome::Status::kFailed:
+      return kOutcomeFailed;
+    case BlueprintOutcome::Status::kInterrupted:
+      return kOutcomeInterrupted;
   }
   return kOutcomeNone;
 }
@@ -128,9 +131,10 @@ BuildSummary Coordinate(const BuildOptions& options, int size) {
         ++finished;
         if (request[1] == kOutcomeFailed) ++failed;
         const double rate = finished / std::max(watch.ElapsedSeconds(), 1e-9);
-        bar.Update(finished, fmt::format("{:.2f} blueprints/s, ETA {:.0f} s, {} failed", rate,
-                                         (pending.size() - finished - interrupted) / std::max(rate, 1e-9),
-                                         failed));
+        bar.Update(
+            finished,
+            fmt::format("{:.2f} blueprints/s, ETA {:.0f} s, {} failed", rate,
+                        (pending.size() - finished - interrupted) / std::max(rate, 1e-9), failed));
       }
     }
     int reply = -1;

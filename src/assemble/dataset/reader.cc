@@ -1,11 +1,11 @@
 #include "assemble/dataset/reader.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <bit>
 #include <fstream>
 #include <map>
-
-#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "assemble/common/error.h"
@@ -20,7 +20,9 @@ using nlohmann::json;
 
 json ReadIndex(const fs::path& path) {
   std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": no dataset index here (is this an `assemble dataset` output folder?)");
+  if (!in)
+    throw InputError(path.string() +
+                     ": no dataset index here (is this an `assemble dataset` output folder?)");
   try {
     return json::parse(in);
   } catch (const json::exception& e) {
@@ -32,9 +34,12 @@ json ReadIndex(const fs::path& path) {
 
 const char* ToString(Split split) {
   switch (split) {
-    case Split::kTrain: return "train";
-    case Split::kTest: return "test";
-    case Split::kAll: return "all";
+    case Split::kTrain:
+      return "train";
+    case Split::kTest:
+      return "test";
+    case Split::kAll:
+      return "all";
   }
   return "?";
 }
@@ -58,19 +63,24 @@ Dataset Dataset::Open(const fs::path& dir) {
     // Read each shard once, then place its records where the index says.
     std::vector<std::vector<BlueprintRecord>> shard_records;
     for (const std::string& name : shards) {
-      if (name.find('/') != std::string::npos || name.empty()) fail("bad shard name '" + name + "'");
+      if (name.find('/') != std::string::npos || name.empty())
+        fail("bad shard name '" + name + "'");
       shard_records.push_back(internal::ReadShard(dir / name));
     }
     std::vector<std::vector<bool>> taken(shard_records.size());
-    for (std::size_t s = 0; s < shard_records.size(); ++s) taken[s].assign(shard_records[s].size(), false);
+    for (std::size_t s = 0; s < shard_records.size(); ++s)
+      taken[s].assign(shard_records[s].size(), false);
     for (const json& entry : index.at("blueprints")) {
       const std::string id = entry.at("id").get<std::string>();
       const std::size_t shard = entry.at("shard").get<std::size_t>();
       const std::size_t row = entry.at("row").get<std::size_t>();
       const std::string split = entry.at("split").get<std::string>();
-      if (split != "train" && split != "test") fail(fmt::format("blueprint {}: split '{}'", id, split));
-      if (shard >= shard_records.size() || row >= shard_records[shard].size() || taken[shard][row]) {
-        fail(fmt::format("blueprint {}: shard {} row {} does not exist or is used twice", id, shard, row));
+      if (split != "train" && split != "test")
+        fail(fmt::format("blueprint {}: split '{}'", id, split));
+      if (shard >= shard_records.size() || row >= shard_records[shard].size() ||
+          taken[shard][row]) {
+        fail(fmt::format("blueprint {}: shard {} row {} does not exist or is used twice", id, shard,
+                         row));
       }
       taken[shard][row] = true;
       BlueprintRecord& record = shard_records[shard][row];
@@ -108,17 +118,20 @@ bool Dataset::is_test(std::size_t index) const {
 std::vector<Sample> Dataset::samples(Split split) const {
   std::vector<Sample> all;
   for (std::size_t b = 0; b < records_.size(); ++b) {
-    if ((split == Split::kTrain && is_test_[b]) || (split == Split::kTest && !is_test_[b])) continue;
+    if ((split == Split::kTrain && is_test_[b]) || (split == Split::kTest && !is_test_[b]))
+      continue;
     std::vector<Sample> some = MakeSamples(records_[b], static_cast<std::uint32_t>(b));
-    all.insert(all.end(), std::make_move_iterator(some.begin()), std::make_move_iterator(some.end()));
+    all.insert(all.end(), std::make_move_iterator(some.begin()),
+               std::make_move_iterator(some.end()));
   }
   return all;
 }
 
 std::optional<std::size_t> Dataset::find(const std::string& id) const {
   // Records are sorted by id (the writer's order), so a binary search suffices.
-  const auto it = std::lower_bound(records_.begin(), records_.end(), id,
-                                   [](const BlueprintRecord& r, const std::string& x) { return r.id < x; });
+  const auto it =
+      std::lower_bound(records_.begin(), records_.end(), id,
+                       [](const BlueprintRecord& r, const std::string& x) { return r.id < x; });
   if (it == records_.end() || it->id != id) return std::nullopt;
   return static_cast<std::size_t>(it - records_.begin());
 }
@@ -132,7 +145,8 @@ DatasetStatistics Dataset::statistics() const {
     (is_test_[b] ? stats.test_blueprints : stats.train_blueprints) += 1;
     stats.sequences += record.num_sequences;
     stats.max_parts = std::max<std::size_t>(stats.max_parts, record.num_parts);
-    const PartBits all = record.num_parts >= 64 ? ~PartBits{0} : (PartBits{1} << record.num_parts) - 1;
+    const PartBits all =
+        record.num_parts >= 64 ? ~PartBits{0} : (PartBits{1} << record.num_parts) - 1;
     for (std::size_t k = 0; k < record.feasible_states.size(); ++k) {
       const std::size_t remaining = std::popcount(all & ~record.feasible_states[k]);
       if (remaining == 0) continue;

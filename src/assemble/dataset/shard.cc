@@ -1,14 +1,13 @@
 #include "assemble/dataset/shard.h"
 
+#include <H5Cpp.h>
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cstring>
 #include <mutex>
 #include <system_error>
-
-#include <H5Cpp.h>
-#include <fmt/format.h>
 
 #include "assemble/common/error.h"
 
@@ -92,8 +91,8 @@ void WriteAttribute(H5::H5Object& object, const std::string& name, const std::st
 }
 
 void WriteAttribute(H5::H5Object& object, const std::string& name, std::uint64_t value) {
-  H5::Attribute attribute = object.createAttribute(name, H5::PredType::STD_U64LE,
-                                                   H5::DataSpace(H5S_SCALAR));
+  H5::Attribute attribute =
+      object.createAttribute(name, H5::PredType::STD_U64LE, H5::DataSpace(H5S_SCALAR));
   attribute.write(H5::PredType::NATIVE_UINT64, &value);
 }
 
@@ -140,7 +139,8 @@ class ShardReader {
   }
 
   std::string ReadStringAttribute(const H5::H5Object& object, const std::string& name) const {
-    if (!object.attrExists(name)) Fail(fmt::format("not a dataset shard: attribute '{}' is missing", name));
+    if (!object.attrExists(name))
+      Fail(fmt::format("not a dataset shard: attribute '{}' is missing", name));
     H5::Attribute attribute = object.openAttribute(name);
     std::string value;
     attribute.read(VariableString(), value);
@@ -153,7 +153,8 @@ class ShardReader {
 
 PointCloud Rows(const std::vector<float>& values, std::int64_t begin, std::int64_t end) {
   PointCloud cloud(end - begin, 6);
-  if (end > begin) std::memcpy(cloud.data(), values.data() + 6 * begin, sizeof(float) * 6 * (end - begin));
+  if (end > begin)
+    std::memcpy(cloud.data(), values.data() + 6 * begin, sizeof(float) * 6 * (end - begin));
   return cloud;
 }
 
@@ -204,18 +205,20 @@ void WriteShard(const fs::path& path, const std::vector<const BlueprintRecord*>&
       clouds.insert(clouds.end(), cloud.data(), cloud.data() + cloud.size());
       cloud_offset.push_back(cloud_offset.back() + cloud.rows());
     }
-    assembled.insert(assembled.end(), record->feasible_states.begin(), record->feasible_states.end());
+    assembled.insert(assembled.end(), record->feasible_states.begin(),
+                     record->feasible_states.end());
     next.insert(next.end(), record->next_parts.begin(), record->next_parts.end());
     part_offset.push_back(part_offset.back() + record->num_parts);
     target_offset.push_back(target_offset.back() + record->target.rows());
-    state_offset.push_back(state_offset.back() + static_cast<std::int64_t>(record->feasible_states.size()));
+    state_offset.push_back(state_offset.back() +
+                           static_cast<std::int64_t>(record->feasible_states.size()));
   }
 
   std::error_code ec;
   if (path.has_parent_path()) fs::create_directories(path.parent_path(), ec);
   if (ec) {
-    throw InputError(fmt::format("{}: cannot create the folder: {}", path.parent_path().string(),
-                                 ec.message()));
+    throw InputError(
+        fmt::format("{}: cannot create the folder: {}", path.parent_path().string(), ec.message()));
   }
   static std::atomic<std::uint64_t> counter{0};
   const fs::path temporary = path.string() + fmt::format("{}{}-{}", kTemporaryMarker,
@@ -248,7 +251,8 @@ void WriteShard(const fs::path& path, const std::vector<const BlueprintRecord*>&
     file.close();
   } catch (const H5::Exception& e) {
     fs::remove(temporary, ec);
-    throw InputError(fmt::format("{}: cannot write the shard: {}", path.string(), e.getDetailMsg()));
+    throw InputError(
+        fmt::format("{}: cannot write the shard: {}", path.string(), e.getDetailMsg()));
   }
   fs::rename(temporary, path, ec);
   if (ec) {
@@ -302,7 +306,8 @@ std::vector<BlueprintRecord> ReadShard(const fs::path& path) {
     CheckOffsets(reader, target_offset, n, target.size() / 6, "blueprint/target_offset");
     CheckOffsets(reader, state_offset, n, assembled.size(), "blueprint/state_offset");
     CheckOffsets(reader, cloud_offset, total_parts, clouds.size() / 6, "part/cloud_offset");
-    if (next.size() != assembled.size()) reader.Fail("state/next and state/assembled differ in length");
+    if (next.size() != assembled.size())
+      reader.Fail("state/next and state/assembled differ in length");
     for (std::size_t b = 0; b < n; ++b) {
       BlueprintRecord record;
       record.id = ids[b];

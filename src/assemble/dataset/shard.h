@@ -22,8 +22,8 @@ inline constexpr const char* kIndexFile = "index.json";
 /// that a killed writer never leaves a half-written shard under `path`. `split` is stored as the
 /// root attribute "split" ("train", "test", or "" for a work file). Throws InputError naming the
 /// file when it cannot be written.
-void WriteShard(const std::filesystem::path& path, const std::vector<const BlueprintRecord*>& records,
-                const std::string& split);
+void WriteShard(const std::filesystem::path& path,
+                const std::vector<const BlueprintRecord*>& records, const std::string& split);
 
 /// Every record of a shard, in file order. Throws InputError naming the file when it is missing,
 /// not HDF5, not a shard, or inconsistent (offsets out of range, shapes wrong).

@@ -1,12 +1,12 @@
 #include "assemble/dataset/writer.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <nlohmann/json.hpp>
 #include <numeric>
 #include <set>
 #include <system_error>
-
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "assemble/common/error.h"
 #include "assemble/dataset/blueprint.h"
@@ -63,17 +63,20 @@ std::vector<bool> TestSplit(const std::vector<std::string>& ids, std::size_t tes
 }
 
 std::vector<WrittenBlueprint> WriteDataset(const fs::path& dir, const DatasetContents& contents) {
-  ASSEMBLE_THROW_UNLESS(std::is_sorted(contents.ids.begin(), contents.ids.end()) &&
-                            std::adjacent_find(contents.ids.begin(), contents.ids.end()) ==
-                                contents.ids.end(),
-                        "dataset ids must be sorted and unique");
+  ASSEMBLE_THROW_UNLESS(
+      std::is_sorted(contents.ids.begin(), contents.ids.end()) &&
+          std::adjacent_find(contents.ids.begin(), contents.ids.end()) == contents.ids.end(),
+      "dataset ids must be sorted and unique");
   ASSEMBLE_THROW_UNLESS(contents.shard_blueprints > 0, "shard_blueprints must be positive");
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create the folder: {}", dir.string(), ec.message()));
+  if (ec)
+    throw InputError(fmt::format("{}: cannot create the folder: {}", dir.string(), ec.message()));
   const fs::path index_path = dir / internal::kIndexFile;
   fs::remove(index_path, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot remove the old index: {}", index_path.string(), ec.message()));
+  if (ec)
+    throw InputError(
+        fmt::format("{}: cannot remove the old index: {}", index_path.string(), ec.message()));
 
   const std::vector<bool> is_test = TestSplit(contents.ids, contents.test_count);
   std::vector<WrittenBlueprint> written(contents.ids.size());
@@ -93,7 +96,8 @@ std::vector<WrittenBlueprint> WriteDataset(const fs::path& dir, const DatasetCon
       for (std::size_t m = begin; m < end; ++m) {
         BlueprintRecord record = contents.load(members[m]);
         ASSEMBLE_THROW_UNLESS(record.id == contents.ids[members[m]],
-                              "loaded blueprint '{}' for id '{}'", record.id, contents.ids[members[m]]);
+                              "loaded blueprint '{}' for id '{}'", record.id,
+                              contents.ids[members[m]]);
         records.push_back(std::move(record));
       }
       std::vector<const BlueprintRecord*> pointers;
@@ -123,13 +127,15 @@ std::vector<WrittenBlueprint> WriteDataset(const fs::path& dir, const DatasetCon
   }
   json failed = json::array();
   for (const BlueprintFailure& f : contents.failures) {
-    failed.push_back({{"id", f.id}, {"source", f.source}, {"reason", f.reason}, {"message", f.message}});
+    failed.push_back(
+        {{"id", f.id}, {"source", f.source}, {"reason", f.reason}, {"message", f.message}});
   }
   json index;
   index["format"] = internal::kIndexFormat;
   index["options"] = json::parse(contents.options_json);
-  index["split"] = {{"rule", "the test_count blueprints with the smallest (IdHash(id), id) are test"},
-                    {"test_count", std::count(is_test.begin(), is_test.end(), true)}};
+  index["split"] = {
+      {"rule", "the test_count blueprints with the smallest (IdHash(id), id) are test"},
+      {"test_count", std::count(is_test.begin(), is_test.end(), true)}};
   index["shards"] = shard_names;
   index["blueprints"] = std::move(entries);
   index["failed"] = std::move(failed);
@@ -141,7 +147,8 @@ std::vector<WrittenBlueprint> WriteDataset(const fs::path& dir, const DatasetCon
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
     if ((IsShardName(name) && !keep.count(name)) ||
-        (internal::IsShardTemporary(it->path()) && IsShardName(name.substr(0, name.find(".h5") + 3)))) {
+        (internal::IsShardTemporary(it->path()) &&
+         IsShardName(name.substr(0, name.find(".h5") + 3)))) {
       stale.push_back(it->path());
     }
   }

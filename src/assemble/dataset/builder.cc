@@ -417,6 +417,7 @@ BuildSummary BuildDataset(const BuildOptions& options) {
     std::size_t finished = 0, failed = 0, interrupted = 0;
     ProgressBar bar("dataset", pending.size());
     if (!options.show_progress) bar.Finish();
+    bar.Update(0, fmt::format("{} threads", threads));
     const Stopwatch run;
     tbb::parallel_for(
         tbb::blocked_range<std::size_t>(0, pending.size(), 1),

@@ -110,6 +110,7 @@ BuildSummary Coordinate(const BuildOptions& options, int size) {
   summary.threads = static_cast<std::size_t>(lanes);
   ProgressBar bar("dataset", pending.size());
   if (!options.show_progress) bar.Finish();
+  bar.Update(0, fmt::format("{} ranks, {} lanes", size, lanes));
   std::size_t next = 0, finished = 0, failed = 0, interrupted = 0;
   int stops = 0;
   while (stops < lanes) {

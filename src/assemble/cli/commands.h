@@ -22,5 +22,6 @@ Runner AddDisassembleCommand(CLI::App& app);
 Runner AddPlanCommand(CLI::App& app);
 Runner AddVerifyCommand(CLI::App& app);
 Runner AddContactsCommand(CLI::App& app);
+Runner AddDatasetCommand(CLI::App& app);
 
 }  // namespace assemble::cli

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   add(cli::AddContactsCommand(app));
   add(cli::AddPlanCommand(app));
   add(cli::AddVerifyCommand(app));
+  add(cli::AddDatasetCommand(app));
 
   try {
     app.parse(argc, argv);

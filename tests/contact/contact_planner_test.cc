@@ -207,7 +207,7 @@ TEST(ContactPlannerTest, AThickerTileOnTheTableIsHeldByTheFingertips) {
   ASSERT_EQ(r.status, ContactStatus::kGrasp) << r.reason;
   EXPECT_NEAR(r.approach_W.z(), -1.0, 1e-9);
   const double shift = (0.5 * (r.points_P[0] + r.points_P[1]) - r.X_PG.translation()).norm();
-  EXPECT_NEAR(shift, kTipShiftFractions[1] * planner.gripper().pad_height, 1e-9);
+  EXPECT_NEAR(shift, kPadOffsetFractions[1][1] * planner.gripper().pad_height, 1e-9);
   GraspPair pair;
   pair.points = {r.points_P[0], r.points_P[1]};
   pair.normals = {r.normals_P[0], r.normals_P[1]};

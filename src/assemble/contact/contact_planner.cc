@@ -213,7 +213,7 @@ PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gri
                                    static_cast<double>(std::max<std::size_t>(1, samples_.size())));
   pairs_ = FindAntipodalPairs(mesh, samples_, gripper, frame_, 0.5 * spacing, &stats_);
   gripper_memo_ = std::vector<std::atomic<std::uint8_t>>(
-      pairs_.size() * static_cast<std::size_t>(approaches_) * kTipShiftFractions.size());
+      pairs_.size() * static_cast<std::size_t>(approaches_) * kPadOffsetFractions.size());
   pusher_memo_ = std::vector<std::atomic<std::uint8_t>>(samples_.size());
   build_ms_ = clock.ElapsedMs();
 }
@@ -221,10 +221,10 @@ PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gri
 bool PartContactModel::GripperHitsPart(std::size_t pair, int approach, std::size_t shift,
                                        const std::function<bool()>& compute) const {
   ASSEMBLE_DEMAND(pair < pairs_.size() && approach >= 0 && approach < approaches_ &&
-                  shift < kTipShiftFractions.size());
+                  shift < kPadOffsetFractions.size());
   return Memoised(gripper_memo_[(pair * static_cast<std::size_t>(approaches_) +
                                  static_cast<std::size_t>(approach)) *
-                                    kTipShiftFractions.size() +
+                                    kPadOffsetFractions.size() +
                                 shift],
                   compute);
 }
@@ -373,7 +373,9 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
       for (std::size_t o = 0; o < order.size(); ++o) {
         const Eigen::Vector3d z_W =
             X_WP0.linear() *
-            GraspFrame(pairs[i], order[o], approaches, 0, aligned[i]).linear().col(2);
+            GraspFrame(pairs[i], order[o], approaches, Eigen::Vector2d::Zero(), aligned[i])
+                .linear()
+                .col(2);
         downness[o] = -motion.up.dot(z_W);
       }
       std::vector<std::size_t> rank(order.size());
@@ -388,19 +390,19 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   }
   std::vector<Verdict> verdicts;
   std::vector<bool> pair_taken(pairs.size(), false);  // a report lists each pair once
-  // Per candidate, the tip shift (index into kTipShiftFractions) of its last variant checked:
-  // centred pads first, the fingertip variant only when they reach below the table.
+  // Per candidate, the pad offset (index into kPadOffsetFractions) of its last variant checked:
+  // centred pads first, the offset ones only when the previous reach below the table.
   std::vector<std::size_t> shift_used(candidates.size(), 0);
   const std::vector<std::size_t> grasps = FeasibleInOrder(
       candidates.size(),
       [&](std::size_t c) {
         const auto [i, k] = candidates[c];
         Verdict verdict = Verdict::kHitsTable;
-        for (std::size_t v = 0; v < kTipShiftFractions.size() && verdict == Verdict::kHitsTable;
+        for (std::size_t v = 0; v < kPadOffsetFractions.size() && verdict == Verdict::kHitsTable;
              ++v) {
           shift_used[c] = v;
           const Eigen::Isometry3d X_PG = GraspFrame(
-              pairs[i], k, approaches, kTipShiftFractions[v] * g.pad_height, aligned[i]);
+              pairs[i], k, approaches, PadOffset(v, g.pad_width, g.pad_height), aligned[i]);
           const std::array<ToolBox, 3> boxes = GripperBoxes(pairs[i], X_PG, g);
           // A palm wider than the standard one (a grasp at the full opening) gets its own mesh.
           std::optional<geometry::TriangleMesh> wide_palm;
@@ -447,7 +449,7 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
       grasp.points_W.push_back(X_WP0 * pair.points[static_cast<std::size_t>(f)]);
       grasp.normals_W.push_back(X_WP0.linear() * pair.normals[static_cast<std::size_t>(f)]);
     }
-    grasp.X_PG = GraspFrame(pair, k, approaches, kTipShiftFractions[shift_used[c]] * g.pad_height,
+    grasp.X_PG = GraspFrame(pair, k, approaches, PadOffset(shift_used[c], g.pad_width, g.pad_height),
                             aligned[i]);
     grasp.X_WG = X_WP0 * grasp.X_PG;
     grasp.approach_W = grasp.X_WG.linear().col(2);

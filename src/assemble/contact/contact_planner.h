@@ -132,7 +132,7 @@ class PartContactModel {
   const std::vector<Eigen::Vector3d>& hull_vertices() const { return hull_vertices_; }
   double build_ms() const { return build_ms_; }
 
-  /// Whether the gripper of (pair, approach, tip shift index into kTipShiftFractions) overlaps the
+  /// Whether the gripper of (pair, approach, pad offset index into kPadOffsetFractions) overlaps the
   /// part itself: `compute()` on the first call, the remembered answer after.
   bool GripperHitsPart(std::size_t pair, int approach, std::size_t shift,
                        const std::function<bool()>& compute) const;

@@ -170,7 +170,8 @@ std::optional<Eigen::Vector3d> ApproachAlong(const GraspPair& pair,
   return z.normalized();
 }
 
-Eigen::Isometry3d GraspFrame(const GraspPair& pair, int index, int count, double tip_shift,
+Eigen::Isometry3d GraspFrame(const GraspPair& pair, int index, int count,
+                             const Eigen::Vector2d& pad_offset,
                              const std::optional<Eigen::Vector3d>& aligned_P) {
   ASSEMBLE_THROW_UNLESS(count >= 1 && index >= 0 && (index < count || (index == count && aligned_P)),
                         "approach {} of {} does not exist", index, count);
@@ -190,9 +191,10 @@ Eigen::Isometry3d GraspFrame(const GraspPair& pair, int index, int count, double
   X_PG.linear().col(0) = x;
   X_PG.linear().col(1) = z.cross(x);
   X_PG.linear().col(2) = z;
-  ASSEMBLE_THROW_UNLESS(tip_shift >= 0 && std::isfinite(tip_shift), "tip shift {} must be >= 0",
-                        tip_shift);
-  X_PG.translation() = 0.5 * (pair.points[0] + pair.points[1]) - tip_shift * z;
+  ASSEMBLE_THROW_UNLESS(pad_offset.allFinite(), "pad offset must be finite");
+  X_PG.translation() =
+      0.5 * (pair.points[0] + pair.points[1]) - pad_offset.x() * X_PG.linear().col(1) -
+      pad_offset.y() * z;
   return X_PG;
 }
 
@@ -203,16 +205,18 @@ std::array<ToolBox, 3> GripperBoxes(const GraspPair& pair, const Eigen::Isometry
   const Eigen::Vector3d z = X_PG.linear().col(2);
   const double half_w = gripper.pad_width / 2;
   const double half_h = gripper.pad_height / 2;
-  // A fingertip grasp's shift: the contacts lie this far from the pads' centre towards the tips.
-  const double shift = std::abs(z.dot(0.5 * (pair.points[0] + pair.points[1]) - X_PG.translation()));
+  // A pad offset (GraspFrame): the contacts lie this far from the pads' centres in y and z.
+  const Eigen::Vector3d offset = 0.5 * (pair.points[0] + pair.points[1]) - X_PG.translation();
+  const double reach_y = half_w + std::abs(y.dot(offset));
+  const double reach_z = half_h + std::abs(z.dot(offset));
   // Set-back of a pad's inner face from its contact, along the closing axis: the pad's corners
-  // (±half_w along y, at most half_h + shift from the contact along z) sit at
-  // set_back·cos θ − half_w|y·n| − (half_h + shift)|z·n| above the tangent plane (θ the angle
-  // between the axis and the normal); make that the standoff.
+  // (at most reach_y along y and reach_z along z from the contact) sit at
+  // set_back·cos θ − reach_y|y·n| − reach_z|z·n| above the tangent plane (θ the angle between
+  // the axis and the normal); make that the standoff.
   auto set_back = [&](const Eigen::Vector3d& normal) {
     const double cos_theta = std::max(std::abs(x.dot(normal)), 1e-3);
-    return (gripper.standoff + half_w * std::abs(y.dot(normal)) +
-            (half_h + shift) * std::abs(z.dot(normal))) /
+    return (gripper.standoff + reach_y * std::abs(y.dot(normal)) +
+            reach_z * std::abs(z.dot(normal))) /
            cos_theta;
   };
   const double half_width = pair.width / 2;

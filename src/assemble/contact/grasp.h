@@ -65,23 +65,34 @@ std::vector<GraspPair> FindAntipodalPairs(const geometry::TriangleMesh& mesh,
 /// The gripper's frame G for a grasp, in the part frame (X_PG): origin midway between the
 /// contacts, x the closing axis (contact 0 → 1), z the approach (palm → fingertips), y = z × x.
 /// Approach `index` of `count` evenly spaced about the closing axis, starting from a fixed
-/// perpendicular of the axis (OrthonormalTangents). `tip_shift` (≥ 0) moves the whole gripper
-/// back along −z so the contacts sit `tip_shift` from the pads' centres towards the fingertips
-/// (a fingertip grasp: used when centred pads would reach below the table). Index `count` is one
-/// more approach, `aligned_P` (a unit vector across the closing axis, see ApproachAlong): the
-/// planner puts it straight down at the motion's start, which none of the evenly spaced ones need
-/// be (a flat part on the table is held by its edges only with the pads exactly vertical).
-Eigen::Isometry3d GraspFrame(const GraspPair& pair, int index, int count, double tip_shift = 0,
+/// perpendicular of the axis (OrthonormalTangents). `pad_offset` (y, z, lengths) moves the whole
+/// gripper by −y·offset.y − z·offset.z so the contacts sit that far from the pads' centres, within
+/// the pads: towards the fingertips (z > 0), or towards one side (±y). Used when centred pads
+/// would reach below the table: a fingertip grasp of a flat part by its edges, or a side grasp
+/// with the pads' lower edges just above it. Index `count` is one more approach, `aligned_P` (a
+/// unit vector across the closing axis, see ApproachAlong): the planner puts it straight down at
+/// the motion's start, which none of the evenly spaced ones need be (a flat part on the table is
+/// held by its edges only with the pads exactly vertical).
+Eigen::Isometry3d GraspFrame(const GraspPair& pair, int index, int count,
+                             const Eigen::Vector2d& pad_offset = Eigen::Vector2d::Zero(),
                              const std::optional<Eigen::Vector3d>& aligned_P = std::nullopt);
+
+/// The pad offsets tried per (pair, approach), as fractions of (pad_width, pad_height): the
+/// centred pad, then the contacts near the fingertips (the tip 5 % of a pad height past them),
+/// then near either side edge. A variant is tried only when the previous ones reach below the
+/// table.
+inline constexpr std::array<std::array<double, 2>, 4> kPadOffsetFractions = {
+    {{0.0, 0.0}, {0.0, 0.45}, {0.45, 0.0}, {-0.45, 0.0}}};
+/// A pad offset variant in lengths for a gripper.
+inline Eigen::Vector2d PadOffset(std::size_t variant, double pad_width, double pad_height) {
+  return {kPadOffsetFractions[variant][0] * pad_width, kPadOffsetFractions[variant][1] * pad_height};
+}
+
 /// `direction_P` projected across the pair's closing axis and normalised; nullopt when it is
 /// (nearly) along the axis.
 std::optional<Eigen::Vector3d> ApproachAlong(const GraspPair& pair,
                                              const Eigen::Vector3d& direction_P);
 
-/// The fingertip shifts tried per (pair, approach), as fractions of the pad height: the centred
-/// pad, then the contacts near the fingertips (the tip 5 % of a pad height past them). A shifted
-/// variant is tried only when the previous one reaches below the table.
-inline constexpr std::array<double, 2> kTipShiftFractions = {0.0, 0.45};
 
 /// One solid of a tool: a box of full edge lengths `size` centred at X_PB (part frame).
 struct ToolBox {
@@ -91,8 +102,8 @@ struct ToolBox {
 
 /// The gripper's solids for a grasp, in the part frame: finger 0, finger 1 and the palm. Each
 /// finger box is finger_thickness along x, pad_width along y, and runs from the tip at
-/// z = +pad_height/2 (the pad's centre is at G's origin, the contacts' height unless the frame
-/// has a tip shift: the shift is read back as z·(contacts' midpoint − origin)) back to the palm at
+/// z = +pad_height/2 (the pads' centres are at G's origin in y and z, the contacts' unless the
+/// frame has a pad offset: it is read back as the contacts' midpoint − origin) back to the palm at
 /// z = pad_height/2 − finger_length; the palm box (palm_thickness along z, pad_width along y)
 /// spans the full opening plus both fingers behind them. Each finger's inner face is
 /// perpendicular to the closing axis and set back from its contact just far enough that the

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "assemble/common/rng.h"
-#include "assemble/contact/ray_cast.h"
+#include "assemble/geometry/ray_cast.h"
 #include "assemble/geometry/collision.h"
 #include "assemble/geometry/sampling.h"
 #include "tests/contact/contact_test_util.h"
@@ -32,7 +32,7 @@ std::vector<GraspPair> Pairs(const geometry::TriangleMesh& mesh, const Gripper& 
 
 TEST(RayCastTest, MatchesBruteForce) {
   const geometry::TriangleMesh mesh = geometry::MakePlateWithHole({4, 3, 1}, 0.8, 24);
-  const MeshRayCaster caster(mesh);
+  const geometry::MeshRayCaster caster(mesh);
   Rng rng(3);
   int hits = 0;
   for (int k = 0; k < 2000; ++k) {

@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include "assemble/common/rng.h"
+#include "assemble/geometry/mesh_penetration.h"
 #include "assemble/geometry/primitives.h"
+#include "assemble/geometry/winding_number.h"
 
 namespace assemble::geometry {
 namespace {
@@ -84,6 +87,38 @@ TEST(CollisionTest, ContainmentWithoutSurfaceCrossing) {
   EXPECT_TRUE(OneContainsTheOther(big, I, small, I));
   EXPECT_TRUE(OneContainsTheOther(small, I, big, I));
   EXPECT_FALSE(OneContainsTheOther(small, Translation(20, 0, 0), big, I));
+}
+
+TEST(CollisionTest, RayInsideTestAgreesWithTheWindingNumber) {
+  // A plate with a hole (concave, axis-aligned faces: rays meet edges) and a 128-gon peg.
+  for (const TriangleMesh& mesh : {MakePlateWithHole({50, 50, 20}, 10.0, 32), MakeCylinder(9.9, 40, 128)}) {
+    const MeshRayCaster rays(mesh);
+    const CollisionMesh collision(mesh);
+    Rng rng(11);
+    int inside = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const Eigen::Vector3d p(rng.Uniform(-30, 30), rng.Uniform(-30, 30), rng.Uniform(-25, 25));
+      if (PointToSurfaceDistance(collision, p) < 1e-6) continue;
+      const bool expected = WindingNumber(mesh, p) >= 0.5;
+      EXPECT_EQ(IsInside(mesh, rays, p), expected) << p.transpose();
+      inside += expected;
+    }
+    EXPECT_GT(inside, 100);
+  }
+}
+
+TEST(CollisionTest, MeshPenetrationDepthOfAPegSunkIntoABlock) {
+  const TriangleMesh block = MakeBox({20, 20, 20});
+  const TriangleMesh peg = MakeCylinder(2, 10, 64);
+  const CollisionMesh block_mesh(block), peg_mesh(peg);
+  const PenetrationBody a = MakePenetrationBody(block_mesh, 256);
+  const PenetrationBody b = MakePenetrationBody(peg_mesh, 256);
+  // The peg's bottom 3 units inside the block's top face (z = 10): depth 3 at the bottom cap.
+  const double depth = MeshPenetrationDepth(a, Eigen::Isometry3d::Identity(), b,
+                                            Translation(0, 0, 10 + 5 - 3), 1e-3);
+  EXPECT_NEAR(depth, 3.0, 1e-6);
+  EXPECT_EQ(MeshPenetrationDepth(a, Eigen::Isometry3d::Identity(), b, Translation(0, 0, 15.5), 1e-3),
+            0.0);
 }
 
 }  // namespace

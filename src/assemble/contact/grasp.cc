@@ -9,7 +9,7 @@
 
 #include "assemble/common/error.h"
 #include "assemble/contact/grasp_quality.h"
-#include "assemble/contact/ray_cast.h"
+#include "assemble/geometry/ray_cast.h"
 #include "assemble/geometry/primitives.h"
 
 namespace assemble::contact {
@@ -37,7 +37,7 @@ std::vector<GraspPair> FindAntipodalPairs(const geometry::TriangleMesh& mesh,
                                           const Gripper& gripper, const PartFrameData& frame,
                                           double duplicate_distance, AntipodalStats* stats) {
   const std::size_t n = samples.size();
-  const MeshRayCaster caster(mesh);
+  const geometry::MeshRayCaster caster(mesh);
   const double diagonal = mesh.Diagonal();
   const double t_min = 1e-9 * diagonal;
   const double t_max = 2 * diagonal;
@@ -57,10 +57,10 @@ std::vector<GraspPair> FindAntipodalPairs(const geometry::TriangleMesh& mesh,
     const Eigen::Vector3d& p = samples.points[i];
     const Eigen::Vector3d& n_p = samples.normals[i];
     const Eigen::Vector3d direction = -n_p;
-    std::vector<MeshRayCaster::Hit> exits;
+    std::vector<geometry::MeshRayCaster::Hit> exits;
     double t = t_min;
     for (int crossing = 0; crossing < kMaxCrossings; ++crossing) {
-      const std::optional<MeshRayCaster::Hit> hit = caster.Cast(p, direction, t, t_max);
+      const std::optional<geometry::MeshRayCaster::Hit> hit = caster.Cast(p, direction, t, t_max);
       if (!hit) break;
       const bool is_exit = mesh.FaceNormal(static_cast<std::size_t>(hit->face)).dot(direction) > 0;
       if (crossing == 0 && !is_exit) return;  // entered another shell, or an inverted face
@@ -71,7 +71,7 @@ std::vector<GraspPair> FindAntipodalPairs(const geometry::TriangleMesh& mesh,
     if (exits.empty()) return;
     // The first exit decides the sample's outcome; the farthest exit within the opening is an
     // extra pair when it passes too.
-    auto make = [&](const MeshRayCaster::Hit& hit, PairOutcome* why) -> std::optional<GraspPair> {
+    auto make = [&](const geometry::MeshRayCaster::Hit& hit, PairOutcome* why) -> std::optional<GraspPair> {
       const Eigen::Vector3d n_q = mesh.FaceNormal(static_cast<std::size_t>(hit.face));
       if (n_q.dot(direction) < min_cos) {
         *why = PairOutcome::kOutsideCone;

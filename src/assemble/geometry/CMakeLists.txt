@@ -8,6 +8,7 @@ assemble_add_module(geometry
     mesh_clean.cc
     penetration.cc
     primitives.cc
+    ray_cast.cc
     sampling.cc
     sdf.cc
     triangle_mesh.cc

@@ -1,6 +1,8 @@
 #include "assemble/geometry/mesh_penetration.h"
 
 #include <algorithm>
+#include <array>
+#include <optional>
 
 #include "assemble/geometry/sampling.h"
 #include "assemble/geometry/winding_number.h"
@@ -27,7 +29,30 @@ PenetrationBody MakePenetrationBody(const CollisionMesh& mesh, std::size_t sampl
   body.mesh = &mesh;
   body.probes = PenetrationProbes(mesh.mesh(), samples, seed);
   body.bounds = mesh.mesh().Bounds();
+  body.rays = std::make_shared<const MeshRayCaster>(mesh.mesh());
   return body;
+}
+
+bool IsInside(const TriangleMesh& mesh, const MeshRayCaster& rays, const Eigen::Vector3d& p) {
+  // Directions far from the axes and from each other, so that axis-aligned meshes are not hit
+  // exactly on an edge by all three.
+  static const std::array<Eigen::Vector3d, 3> kDirections = {
+      Eigen::Vector3d(0.5773, 0.6021, 0.5519).normalized(),
+      Eigen::Vector3d(-0.7071, 0.1183, 0.6970).normalized(),
+      Eigen::Vector3d(0.2113, -0.8660, 0.4532).normalized()};
+  const double t_max = 4 * (mesh.Diagonal() + (p - mesh.Bounds().center()).norm());
+  int inside = 0;
+  for (const Eigen::Vector3d& d : kDirections) {
+    const std::optional<MeshRayCaster::Hit> hit = rays.Cast(p, d, 0, t_max);
+    if (!hit) continue;
+    const Eigen::Vector3i& f = mesh.faces[static_cast<std::size_t>(hit->face)];
+    const Eigen::Vector3d normal =
+        (mesh.vertices[f[1]] - mesh.vertices[f[0]]).cross(mesh.vertices[f[2]] - mesh.vertices[f[0]]);
+    inside += normal.dot(d) > 0;
+  }
+  if (inside == 0) return false;
+  if (inside == 3) return true;
+  return WindingNumber(mesh, p) >= 0.5;
 }
 
 namespace {
@@ -43,7 +68,9 @@ double OneWay(const PenetrationBody& m, const Eigen::Isometry3d& X_WM, const Pen
     if (f.bounds.exteriorDistance(p) > 0) continue;
     const double distance = PointToSurfaceDistance(*f.mesh, p);
     if (distance <= std::max(tolerance, deepest)) continue;
-    if (WindingNumber(f.mesh->mesh(), p) >= 0.5) {
+    const bool inside = f.rays ? IsInside(f.mesh->mesh(), *f.rays, p)
+                               : WindingNumber(f.mesh->mesh(), p) >= 0.5;
+    if (inside) {
       deepest = distance;
       if (deepest > stop_above) break;
     }

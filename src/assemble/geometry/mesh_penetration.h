@@ -6,7 +6,10 @@
 
 #include <Eigen/Geometry>
 
+#include <memory>
+
 #include "assemble/geometry/collision.h"
+#include "assemble/geometry/ray_cast.h"
 
 namespace assemble::geometry {
 
@@ -19,25 +22,35 @@ std::vector<Eigen::Vector3d> PenetrationProbes(const TriangleMesh& mesh, std::si
                                                std::uint64_t seed = 1,
                                                std::size_t max_vertices = 2048);
 
-/// A mesh prepared for MeshPenetrationDepth: its BVH, probe points and bounds (its frame).
+/// A mesh prepared for MeshPenetrationDepth: its BVH, probe points and bounds (its frame), and a
+/// ray caster for inside tests.
 struct PenetrationBody {
   const CollisionMesh* mesh = nullptr;
   std::vector<Eigen::Vector3d> probes;  ///< PenetrationProbes of the mesh
   Eigen::AlignedBox3d bounds;
+  std::shared_ptr<const MeshRayCaster> rays;  ///< over mesh->mesh()
 };
+
+/// Whether `p` (mesh frame) is inside the closed, outward-oriented `mesh`: three rays in fixed,
+/// mutually skew directions each vote "inside" when the first face they hit faces away from them
+/// (its outward normal along the ray). All three agreeing is the answer, O(log faces) each; a
+/// split vote (a ray through an edge, a crack, a badly oriented face) falls back to the
+/// generalised winding number (O(faces)).
+bool IsInside(const TriangleMesh& mesh, const MeshRayCaster& rays, const Eigen::Vector3d& p);
 PenetrationBody MakePenetrationBody(const CollisionMesh& mesh, std::size_t samples,
                                     std::uint64_t seed = 1);
 
-/// Deepest penetration of two posed meshes found at their probe points, from FCL and the
-/// generalised winding number only (independent of the signed distance fields the planner uses):
-/// a probe of one mesh farther than `tolerance` from the other's surface (FCL point-to-surface
-/// distance) and inside it (winding number ≥ 0.5) penetrates by that distance. Probes within
+/// Deepest penetration of two posed meshes found at their probe points, from FCL, ray casts and
+/// the generalised winding number only (independent of the signed distance fields the planner
+/// uses): a probe of one mesh farther than `tolerance` from the other's surface (FCL
+/// point-to-surface distance) and inside it (IsInside) penetrates by that distance. Probes within
 /// `tolerance` of the surface count as touching and are not tested for insideness, which keeps
 /// the check cheap along sliding contacts. 0 when the meshes are apart, touch, or overlap by at
 /// most `tolerance`. The search stops at the first probe deeper than `stop_above` (a caller that
 /// only asks "deeper than X?" gets a lower bound past X sooner). Cost: one FCL collision query;
 /// when the surfaces cross (or one may contain the other), one distance query per probe inside
-/// the other's bounds and a winding number (O(faces)) per probe deeper than `tolerance`.
+/// the other's bounds and an inside test (three ray casts, rarely a winding number) per probe
+/// deeper than `tolerance`.
 double MeshPenetrationDepth(const PenetrationBody& a, const Eigen::Isometry3d& X_WA,
                             const PenetrationBody& b, const Eigen::Isometry3d& X_WB,
                             double tolerance,

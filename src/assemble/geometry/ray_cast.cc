@@ -1,4 +1,4 @@
-#include "assemble/contact/ray_cast.h"
+#include "assemble/geometry/ray_cast.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -8,12 +8,12 @@
 #include <unsupported/Eigen/BVH>
 #include <vector>
 
-namespace assemble::contact {
+namespace assemble::geometry {
 
 struct MeshRayCaster::Impl {
-  const geometry::TriangleMesh& mesh;
+  const TriangleMesh& mesh;
   Eigen::KdBVH<double, 3, int> tree;
-  explicit Impl(const geometry::TriangleMesh& m) : mesh(m) {}
+  explicit Impl(const TriangleMesh& m) : mesh(m) {}
 };
 
 namespace {
@@ -24,7 +24,7 @@ constexpr double kInfinity = std::numeric_limits<double>::max();
 class RayMinimizer {
  public:
   using Scalar = double;
-  RayMinimizer(const geometry::TriangleMesh& mesh, const Eigen::Vector3d& origin,
+  RayMinimizer(const TriangleMesh& mesh, const Eigen::Vector3d& origin,
                const Eigen::Vector3d& direction, double t_min, double t_max)
       : mesh_(mesh), origin_(origin), direction_(direction), t_min_(t_min), t_max_(t_max) {
     for (int k = 0; k < 3; ++k) inverse_[k] = 1.0 / direction[k];  // ±inf for axis-parallel rays
@@ -78,7 +78,7 @@ class RayMinimizer {
   int face() const { return face_; }
 
  private:
-  const geometry::TriangleMesh& mesh_;
+  const TriangleMesh& mesh_;
   Eigen::Vector3d origin_, direction_, inverse_;
   double t_min_, t_max_;
   double best_ = kInfinity;
@@ -87,7 +87,7 @@ class RayMinimizer {
 
 }  // namespace
 
-MeshRayCaster::MeshRayCaster(const geometry::TriangleMesh& mesh)
+MeshRayCaster::MeshRayCaster(const TriangleMesh& mesh)
     : impl_(std::make_unique<Impl>(mesh)) {
   std::vector<int> faces(mesh.faces.size());
   std::iota(faces.begin(), faces.end(), 0);
@@ -116,4 +116,4 @@ std::optional<MeshRayCaster::Hit> MeshRayCaster::Cast(const Eigen::Vector3d& ori
   return Hit{t, minimizer.face(), origin + t * direction};
 }
 
-}  // namespace assemble::contact
+}  // namespace assemble::geometry

@@ -6,7 +6,7 @@
 
 #include "assemble/geometry/triangle_mesh.h"
 
-namespace assemble::contact {
+namespace assemble::geometry {
 
 /// Nearest ray hits on one triangle mesh. FCL 0.7 has no ray query, so this uses Eigen's
 /// bounding-volume hierarchy (`unsupported/Eigen/BVH`, a kd-tree of axis-aligned boxes with a
@@ -15,7 +15,7 @@ namespace assemble::contact {
 /// `mesh`, which must outlive it.
 class MeshRayCaster {
  public:
-  explicit MeshRayCaster(const geometry::TriangleMesh& mesh);
+  explicit MeshRayCaster(const TriangleMesh& mesh);
   ~MeshRayCaster();
   MeshRayCaster(MeshRayCaster&&) noexcept;
   MeshRayCaster& operator=(MeshRayCaster&&) noexcept;
@@ -36,4 +36,4 @@ class MeshRayCaster {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace assemble::contact
+}  // namespace assemble::geometry

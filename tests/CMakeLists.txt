@@ -89,3 +89,8 @@ assemble_add_test(motion_test SOURCES motion/resting_test.cc motion/planner_test
 assemble_add_test(real_motion_test SOURCES motion/real_assemblies_motion_test.cc LABELS slow
   DEPS assemble::motion assemble::disassembly assemble::io)
 assemble_add_test(dataset_test SOURCES dataset/blueprint_test.cc LABELS unit DEPS assemble::dataset)
+assemble_add_test(generate_test SOURCES generate/generator_test.cc LABELS unit
+  DEPS assemble::generate assemble::io nlohmann_json::nlohmann_json TBB::tbb)
+add_dependencies(generate_test assemble)
+assemble_add_test(generate_planner_test SOURCES generate/generate_planner_test.cc LABELS slow
+  DEPS assemble::generate assemble::dataset assemble::io)

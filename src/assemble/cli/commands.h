@@ -21,5 +21,6 @@ Runner AddInspectCommand(CLI::App& app);
 Runner AddDisassembleCommand(CLI::App& app);
 Runner AddPlanCommand(CLI::App& app);
 Runner AddVerifyCommand(CLI::App& app);
+Runner AddGenerateCommand(CLI::App& app);
 
 }  // namespace assemble::cli

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   add(cli::AddDisassembleCommand(app));
   add(cli::AddPlanCommand(app));
   add(cli::AddVerifyCommand(app));
+  add(cli::AddGenerateCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -260,6 +260,20 @@ LoadedAssembly LoadAssembly(const fs::path& path, const LoadOptions& options) {
       specs = AsapParts(described_by, ReadJsonFile(described_by));
     } else {
       specs = PlainFolderParts(path);
+      // A generated blueprint (`assemble generate`) states its units beside the meshes.
+      if (fs::exists(path / "blueprint.json", ec)) {
+        const fs::path file = path / "blueprint.json";
+        const json blueprint = ReadJsonFile(file);
+        if (blueprint.is_object() && blueprint.contains("format") && blueprint["format"].is_string() &&
+            blueprint["format"] == "assemble-blueprint/1" &&
+            blueprint.contains("units")) {
+          const json& u = blueprint["units"];
+          info.units = u.is_string() ? geometry::ParseUnits(u.get<std::string>()) : std::nullopt;
+          if (!info.units) {
+            throw InputError(file.string() + ": 'units' must be one of \"m\", \"cm\", \"mm\", \"unknown\"");
+          }
+        }
+      }
       if (specs.empty()) {
         throw InputError(path.string() +
                          ": no mesh files in the folder (expected one .obj/.stl/.ply/... per "

@@ -2,6 +2,7 @@
 # bench_contact: the contact level per real assembly and part (pairs, ε, grasp / push / none, times).
 # bench_geometry: Google Benchmark micro-benchmarks on generated shapes.
 # bench_plan: the whole plan per real assembly (complete steps, time per level, memory, check).
+# bench_generate: procedural blueprints per family, generation time and the planner's enumeration on them.
 # bench_motion: the motion level per real assembly (motions found, RRT time per part, path lengths).
 cmake_path(ABSOLUTE_PATH ASSEMBLE_ASSEMBLIES_DIR NORMALIZE OUTPUT_VARIABLE _assemble_assemblies_dir)
 
@@ -37,11 +38,15 @@ target_link_libraries(bench_plan PRIVATE assemble::io assemble::plan assemble_be
   assemble_build_flags)
 target_compile_definitions(bench_plan PRIVATE ASSEMBLE_ASSEMBLIES_DIR="${_assemble_assemblies_dir}")
 
+add_executable(bench_generate bench_generate.cc)
+target_link_libraries(bench_generate PRIVATE assemble::generate assemble::io assemble::disassembly
+  assemble_bench_util TBB::tbb assemble_build_flags)
+
 add_executable(bench_geometry bench_geometry.cc)
 target_link_libraries(bench_geometry PRIVATE
   assemble::geometry benchmark::benchmark_main assemble_build_flags)
 
-set_target_properties(bench_load bench_disassembly bench_contact bench_plan bench_geometry PROPERTIES
+set_target_properties(bench_load bench_disassembly bench_contact bench_plan bench_geometry bench_generate PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 
 if(ASSEMBLE_BUILD_TESTS)
@@ -55,7 +60,8 @@ if(ASSEMBLE_BUILD_TESTS)
            ${PROJECT_SOURCE_DIR}/examples/beam)
   add_test(NAME bench_plan_smoke COMMAND bench_plan --time-limit 60
            ${PROJECT_SOURCE_DIR}/examples/beam)
-  set_tests_properties(bench_motion_smoke bench_plan_smoke PROPERTIES LABELS bench)
+  add_test(NAME bench_generate_smoke COMMAND bench_generate --per-family 1 --max-parts 4 box)
+  set_tests_properties(bench_motion_smoke bench_plan_smoke bench_generate_smoke PROPERTIES LABELS bench)
   set_tests_properties(bench_geometry_smoke bench_load_smoke bench_disassembly_smoke
                        bench_contact_smoke PROPERTIES LABELS bench)
 endif()

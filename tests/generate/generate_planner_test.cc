@@ -15,19 +15,24 @@ namespace {
 
 class PlannerOnFamilyTest : public ::testing::TestWithParam<Family> {};
 
-TEST_P(PlannerOnFamilyTest, EveryFeasibleSequenceRespectsThePrecedence) {
-  // The first blueprints of the family with at most 7 parts and some precedence (bounded time).
+// Enumerates blueprints k = 0, 1, ... of the family with at most `max_parts` parts and some
+// precedence until `count` are checked; `physics` false uses the sweeps-only oracle (valid for
+// blueprints whose removals are all straight lines).
+void CheckPrecedence(Family family, int count, std::size_t max_parts, bool physics) {
   testing::TempDir dir;
   int checked = 0;
-  for (std::uint64_t k = 0; k < 40 && checked < 2; ++k) {
-    const Blueprint bp = GenerateBlueprint(GetParam(), 21, k);
-    if (bp.parts.size() > 7 || bp.precedence.empty()) continue;
+  for (std::uint64_t k = 0; k < 60 && checked < count; ++k) {
+    const Blueprint bp = GenerateBlueprint(family, 21, k);
+    if (bp.parts.size() > max_parts || bp.precedence.empty()) continue;
+    if (!physics && !bp.straight_removals) continue;
     ++checked;
     SCOPED_TRACE(bp.id + " " + bp.variant);
     WriteBlueprint(bp, dir / bp.id);
     const io::LoadedAssembly loaded = io::LoadAssembly(dir / bp.id);
     const geometry::Assembly& assembly = loaded.assembly;
-    const disassembly::PhysicsRemovalOracle oracle(assembly, {});
+    disassembly::RemovalOptions removal;
+    removal.use_physics = physics;
+    const disassembly::PhysicsRemovalOracle oracle(assembly, removal);
     disassembly::PlannerOptions options;
     options.enumerate_all = true;
     options.time_limit_s = 600;
@@ -48,7 +53,18 @@ TEST_P(PlannerOnFamilyTest, EveryFeasibleSequenceRespectsThePrecedence) {
       }
     }
   }
-  EXPECT_GT(checked, 0) << "no small blueprint with a precedence in the first 40";
+  EXPECT_GT(checked, 0) << "no blueprint of at most " << max_parts << " parts with a precedence";
+}
+
+// The planner as the dataset runs it: sweeps, then pushes. One small blueprint per family (a
+// blocked part is pushed in every state that holds its blockers: minutes on two cores).
+TEST_P(PlannerOnFamilyTest, EveryFeasibleSequenceRespectsThePrecedence) {
+  CheckPrecedence(GetParam(), 1, 6, true);
+}
+
+// Larger blueprints with straight sweeps only (every removal of these constructions is one).
+TEST_P(PlannerOnFamilyTest, SweepsOnlyRespectThePrecedenceOnLargerBlueprints) {
+  CheckPrecedence(GetParam(), 2, 10, false);
 }
 
 INSTANTIATE_TEST_SUITE_P(Families, PlannerOnFamilyTest, ::testing::ValuesIn(AllFamilies()),

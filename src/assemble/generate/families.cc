@@ -153,7 +153,9 @@ Module Plates(Ctx& x, int max_parts) {
   const double c = x.c, g = x.g;
 
   const double head_d = 1.6 * d, head_h = 0.7 * d;
-  const double washer_r = 1.0 * d, washer_t = std::max(1.5, 0.18 * d);
+  // Thin parts are at least 2.5 mm thick: the push simulator let a plate pass a 1.5 mm washer
+  // (docs/architecture.md, the generator).
+  const double washer_r = 1.0 * d, washer_t = std::max(2.5, 0.25 * d);
   const double nut_s = 1.6 * d, nut_m = 0.8 * d;
   const double pin_r = 0.5 * x.Pick({5, 6, 8});
   const double shrink = x.U(0, 6);  // plates are this much smaller than the base on each side
@@ -438,7 +440,7 @@ Module Shaft(Ctx& x, int max_parts) {
     m.Add("pulley", "pulley", cad::Placed(cad::Revolve(profile), {x_p0, 0, z_a}, Vec3::UnitX()));
   }
   if (end_retainer) {
-    const double tw = x.U(2, 3), x_w = x_p1 + g;
+    const double tw = x.U(3, 4), x_w = x_p1 + g;
     m.Add("end_washer", "washer", Ring(r_eb, rC + c + x.U(3, 5), tw, {x_w, 0, z_a}, Vec3::UnitX()));
     const double x_tip = x_end - 1.4 * de;
     m.Add("end_screw", "screw", Bolt(de, x_w + tw + g - x_tip, 1.6 * de, 0.7 * de, {x_tip, 0, z_a}, Vec3::UnitX()));
@@ -593,7 +595,7 @@ Module Box(Ctx& x, int max_parts) {
   x.SetFit(m, std::hypot(L, W, H));
   const double c = x.c, g = x.g;
   const double r_l = x.U(2.5, 4), h_l = x.U(8, 14), lug = 2 * r_l + 2 * c + 8;
-  const double t_p = x.U(2, 4), e = 0.5 * t;
+  const double t_p = x.U(3, 5), e = 0.5 * t;
   m.Param("length", L);
   m.Param("width", W);
   m.Param("height", H);
@@ -738,6 +740,7 @@ Module Slide(Ctx& x, int max_parts) {
     return m;
   }
   m.variant = "l-slot";
+  m.straight_removals = false;
   const int n_bars = max_parts >= 5 ? x.I(1, 2) : 1;
   const double s = x.U(6, 10), run = x.U(10, 20);
   const double Wi = x.U(30, 60), t_w = x.U(5, 8), t_f = x.U(5, 8);
@@ -972,6 +975,7 @@ Module BuildMix(Rng& rng) {
   }
   Module m;
   m.variant = fmt::format("{}+{}", ToString(a), ToString(b));
+  m.straight_removals = ma.straight_removals && mb.straight_removals;
   m.Param("pallet_thickness", t);
   m.Param("pocket_depth", depth);
   m.Param("clearance", pc);

@@ -22,6 +22,9 @@ struct CadPart {
 /// z = 0), the precedence the construction implies, the dimensions chosen.
 struct Module {
   std::string variant;
+  /// Every removal the construction allows is a straight line (false: an L-shaped slot needs
+  /// two moves, which only the planner's pushes find).
+  bool straight_removals = true;
   std::vector<CadPart> parts;
   std::vector<Precedence> precedence;
   std::vector<std::pair<std::string, double>> parameters;

@@ -101,6 +101,7 @@ Blueprint GenerateBlueprint(Family family, std::uint64_t seed, std::uint64_t ind
   bp.seed = seed;
   bp.index = index;
   bp.variant = module.variant;
+  bp.straight_removals = module.straight_removals;
   bp.parameters = module.parameters;
   bp.precedence = module.precedence;
   std::set<std::string> ids;
@@ -124,6 +125,7 @@ std::string BlueprintJson(const Blueprint& bp) {
   j["variant"] = bp.variant;
   j["seed"] = bp.seed;
   j["index"] = bp.index;
+  j["straight_line_removals"] = bp.straight_removals;
   j["units"] = "mm";
   j["up"] = {0, 0, 1};
   nlohmann::ordered_json params = nlohmann::ordered_json::object();

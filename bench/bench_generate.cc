@@ -72,7 +72,7 @@ Enumeration Enumerate(const geometry::Assembly& assembly, bool physics, double t
 int Main(int argc, char** argv) {
   int per_family = 3, max_parts = 10;
   std::uint64_t seed = 1;
-  double time_limit = 120;
+  double time_limit = 600;
   std::vector<generate::Family> families;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

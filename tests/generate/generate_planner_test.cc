@@ -59,7 +59,7 @@ void CheckPrecedence(Family family, int count, std::size_t max_parts, bool physi
 // The planner as the dataset runs it: sweeps, then pushes. One small blueprint per family (a
 // blocked part is pushed in every state that holds its blockers: minutes on two cores).
 TEST_P(PlannerOnFamilyTest, EveryFeasibleSequenceRespectsThePrecedence) {
-  CheckPrecedence(GetParam(), 1, 6, true);
+  CheckPrecedence(GetParam(), 1, GetParam() == Family::kShaft ? 7 : 6, true);  // a shaft unit has 7 or more
 }
 
 // Larger blueprints with straight sweeps only (every removal of these constructions is one).

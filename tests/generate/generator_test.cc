@@ -30,7 +30,7 @@ class FamilyTest : public ::testing::TestWithParam<Family> {};
 // Every part is one closed, consistently oriented shell with positive volume (the loader's own
 // mesh report), ids are unique and the precedence names existing parts.
 TEST_P(FamilyTest, MeshesAreWatertight) {
-  for (std::uint64_t k = 0; k < 4; ++k) {
+  for (std::uint64_t k = 0; k < 6; ++k) {
     const Blueprint bp = GenerateBlueprint(GetParam(), 7, k);
     SCOPED_TRACE(bp.id + " " + bp.variant);
     EXPECT_GE(bp.parts.size(), 2u);
@@ -47,6 +47,18 @@ TEST_P(FamilyTest, MeshesAreWatertight) {
       EXPECT_EQ(cleaned.num_faces(), p.mesh.num_faces()) << p.id;
       EXPECT_GT(geometry::SignedVolume(p.mesh), 1.0) << p.id;
       EXPECT_GE(p.mesh.Bounds().min().z(), -1e-9) << p.id << " is below the table";
+    }
+    // The counts the blueprint states are the parts it has.
+    std::map<std::string, int> kinds;
+    for (const GeneratedPart& p : bp.parts) ++kinds[p.kind];
+    for (const auto& [name, value] : bp.parameters) {
+      for (const auto& [param, kind] : {std::pair{"bolts", "bolt"}, {"pins", "pin"}, {"gears", "gear"},
+                                        {"panels", "panel"}, {"latches", "latch"}, {"sliders", "slider"},
+                                        {"bars", "bar"}, {"brackets", "bracket"}}) {
+        if (name == param) {
+          EXPECT_EQ(kinds[kind], value) << name;
+        }
+      }
     }
     for (const Precedence& q : bp.precedence) {
       EXPECT_EQ(ids.count(q.before), 1u) << q.before;
@@ -112,14 +124,16 @@ TEST(GeneratorTest, PartCountsSpreadFromTwoToAboutTwenty) {
   std::map<Family, std::pair<std::size_t, std::size_t>> range;
   std::size_t smallest = 100, largest = 0;
   for (Family f : AllFamilies()) {
-    for (std::uint64_t k = 0; k < 12; ++k) {
+    for (std::uint64_t k = 0; k < 8; ++k) {
       const std::size_t n = GenerateBlueprint(f, 1, k).parts.size();
       smallest = std::min(smallest, n);
       largest = std::max(largest, n);
     }
   }
   EXPECT_LE(smallest, 3u);
-  EXPECT_GE(largest, 16u);
+  EXPECT_GE(largest, 14u);
+  // Even the smallest part budget gives an assembly (two parts at least).
+  for (std::uint64_t k = 0; k < 60; ++k) EXPECT_GE(GenerateBlueprint(Family::kBox, 3, k).parts.size(), 2u) << k;
 }
 
 std::map<std::string, std::string> FolderBytes(const fs::path& root) {

@@ -178,7 +178,7 @@ Module Plates(Ctx& x, int max_parts) {
     bolts.clear();
     pins.clear();
     const double row_y = rows == 2 ? 0.25 * W : 0;
-    const int per_row[2] = {(n_bolts + 1) / rows, n_bolts / rows};
+    const int per_row[2] = {rows == 1 ? n_bolts : (n_bolts + 1) / 2, rows == 1 ? 0 : n_bolts / 2};
     for (int r = 0; r < rows; ++r) {
       const double y = r == 0 ? row_y : -row_y;
       for (int k = 0; k < per_row[r]; ++k) {
@@ -652,7 +652,9 @@ Module Box(Ctx& x, int max_parts) {
   int items = 0;
   for (std::size_t k = 0; k + 1 < walls.size() && budget > 0; ++k) {
     const double x0 = walls[k] + (k == 0 ? 0 : 0.5 * t_p) + 2, x1 = walls[k + 1] - (k + 2 == walls.size() ? 0 : 0.5 * t_p) - 2;
-    if (x1 - x0 < 12 || !x.Chance(0.6)) continue;
+    // An open box with nothing in it yet gets an item: a blueprint has at least two parts.
+    const bool needed = !lid && panel_x.empty() && items == 0;
+    if (x1 - x0 < 12 || (!needed && !x.Chance(0.6))) continue;
     const double hy = 0.5 * W - t - 2;
     const double h_item = x.U(0.3, 0.8) * (H - t_f);
     const std::string id = Id("item", items++);

@@ -59,6 +59,9 @@ void CheckPrecedence(Family family, int count, std::size_t max_parts, bool physi
 // The planner as the dataset runs it: sweeps, then pushes. One small blueprint per family (a
 // blocked part is pushed in every state that holds its blockers: minutes on two cores).
 TEST_P(PlannerOnFamilyTest, EveryFeasibleSequenceRespectsThePrecedence) {
+  // A mix has 8 parts and more (minutes with pushes); its modules are the families checked here,
+  // the mix itself below with sweeps.
+  if (GetParam() == Family::kMix) GTEST_SKIP() << "checked with sweeps only";
   CheckPrecedence(GetParam(), 1, GetParam() == Family::kShaft ? 7 : 6, true);  // a shaft unit has 7 or more
 }
 

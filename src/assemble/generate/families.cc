@@ -299,7 +299,7 @@ Module Shaft(Ctx& x, int max_parts) {
   m.variant = gear ? "gear" : "pulley";
   const double rA = x.U(5, 9), rB = rA + x.U(2, 3.5), rC = rA;
   const double S = x.U(40, 90);
-  const int n_fixed = 7;  // housing, shaft, 2 bearings, 2 caps, pulley
+  const int n_fixed = 8;  // housing, shaft, collar, 2 bearings, 2 caps, pulley
   int budget = max_parts - n_fixed;
   const bool spacer = budget >= 1 && x.Chance(0.7);
   budget -= spacer;
@@ -324,7 +324,9 @@ Module Shaft(Ctx& x, int max_parts) {
   // Along x: the uprights' inner faces at ±S/2, outer faces at ±(S/2 + t_u).
   const double xo = 0.5 * S + t_u;
   const double x_cap_out = xo + g + t_c;                          // right cap's outer face
-  const double x_sp0 = x_cap_out + g, l_sp = spacer ? x.U(4, 10) : 0;
+  // The spacer leaves room for the right stop lip under it (after the cap screws' heads).
+  const double heads = cap_screws > 0 ? screw_head_h + g : 0, w_lip = 4;
+  const double x_sp0 = x_cap_out + g, l_sp = spacer ? heads + w_lip + 2 * g + x.U(1, 6) : 0;
   const double x_p0 = spacer ? x_sp0 + l_sp + g : x_cap_out + g;  // pulley's inner face
   const int grooves = x.I(1, 3);
   const double w_p = gear ? x.U(8, 14) : grooves * x.U(8, 11) + 4;
@@ -350,13 +352,26 @@ Module Shaft(Ctx& x, int max_parts) {
 
   // Housing: base and uprights as one U profile in the xz plane, extruded along y.
   const double W_h = 2 * (R_cap + 5), H_u = z_a + R_cap + 5;
-  const double x_b0 = -xo - t_c - g - 6, x_b1 = xo + 2;  // the wheel overhangs the base
+  // Stop lips on the base just outside each cap (beyond the screw heads), up to above the cap's
+  // lowest edge: with a cap on, the housing cannot slide along the shaft axis out from under the
+  // bearing (the planner has no gravity; a base that slides away lets what it held float free).
+  // The right lip fits only under a spacer, between the cap and the wheel.
+  const double z_lip = z_a - 0.8 * R_cap;
+  const double x_b0 = -xo - g - t_c - heads - g - w_lip;
+  const bool right_lip = spacer;
+  const double x_b1 = right_lip ? x_p0 - g : xo + 2;  // else the wheel overhangs the base
   {
     // A profile in (x, -z) extruded along y: placed with local z along +y and local x along +x,
     // local y is -z.
-    const std::vector<Vec2> u_profile = {{x_b0, 0},         {x_b1, 0},         {x_b1, -T_b},      {xo, -T_b},
-                                         {xo, -H_u},        {0.5 * S, -H_u},   {0.5 * S, -T_b},   {-0.5 * S, -T_b},
-                                         {-0.5 * S, -H_u},  {-xo, -H_u},       {-xo, -T_b},       {x_b0, -T_b}};
+    std::vector<Vec2> u_profile = {{x_b0, 0}, {x_b1, 0}};
+    if (right_lip) {
+      u_profile.insert(u_profile.end(), {{x_b1, -z_lip}, {x_b1 - w_lip, -z_lip}, {x_b1 - w_lip, -T_b}});
+    } else {
+      u_profile.push_back({x_b1, -T_b});
+    }
+    u_profile.insert(u_profile.end(), {{xo, -T_b}, {xo, -H_u}, {0.5 * S, -H_u}, {0.5 * S, -T_b}, {-0.5 * S, -T_b},
+                                       {-0.5 * S, -H_u}, {-xo, -H_u}, {-xo, -T_b}, {x_b0 + w_lip, -T_b},
+                                       {x_b0 + w_lip, -z_lip}, {x_b0, -z_lip}});
     Profile p;
     p.outer = u_profile;
     const Solid housing_raw =
@@ -395,7 +410,9 @@ Module Shaft(Ctx& x, int max_parts) {
     const double x0 = side == 0 ? -xo - g : xo + g;
     const std::string cap = Id("cap", side);
     m.Add(cap, "cap", cad::Placed(cad::PrismZ(p, 0, t_c), {x0, 0, z_a}, axis, x_dir));
-    m.Before(side == 0 ? "bearing1" : "bearing2", cap, "the cap retains the bearing in its seat");
+    if (side == 0 || right_lip) {
+      m.Before(side == 0 ? "bearing1" : "bearing2", cap, "the cap retains the bearing in its seat");
+    }
     for (int k = 0; k < cap_screws; ++k) {
       const double a = kPi / 4 + 2 * kPi * k / cap_screws;
       const Vec3 tip(side == 0 ? -xo + 1.4 * ds : xo - 1.4 * ds, r_bc * std::cos(a), z_a + r_bc * std::sin(a));
@@ -425,6 +442,12 @@ Module Shaft(Ctx& x, int max_parts) {
     m.Before("spacer", "pulley", "the pulley holds the spacer on the shaft");
   }
   m.Before("shaft", first_on_shaft, "the shaft's shoulder cannot pass it");
+  // A set collar between the uprights: with it and the shaft in, the housing cannot slide off.
+  {
+    const double l_col = x.U(4, 8);
+    m.Add("collar", "collar", Ring(rB + c, rB + x.U(3, 5), l_col, {0.5 * S - g - l_col, 0, z_a}, Vec3::UnitX()));
+    m.Before("collar", "shaft", "the collar sits between the uprights around the shaft");
+  }
   m.Before("cap2", first_on_shaft, "it covers the cap's hole");
   if (gear) {
     m.Add("pulley", "gear",
@@ -771,7 +794,8 @@ Module Slide(Ctx& x, int max_parts) {
     const double pin_x = x0 + run + 0.5 * s, pin_z = z_b + 0.5 * s;
     const double h_b = std::min(x.U(10, 16), 2 * (pin_z - t_f - g));
     const Solid block = cad::Box({pin_x - l_b + 0.5 * s, -hy + c, pin_z - 0.5 * h_b}, {pin_x + 0.5 * s, hy - c, pin_z + 0.5 * h_b});
-    const Solid pin = cad::Cylinder({pin_x, -oy + g, pin_z}, Vec3::UnitY(), 0.5 * s - c, 2 * oy - 2 * g);
+    // A square tenon, not a round pin: a round one is a hinge, and the bar swings past the key.
+    const Solid pin = cad::Box({pin_x - 0.5 * s + c, -oy + g, pin_z - 0.5 * s + c}, {pin_x + 0.5 * s - c, oy - g, pin_z + 0.5 * s - c});
     const std::string bar = Id("bar", k), key = Id("key", k);
     m.Add(bar, "bar", cad::Fuse(block, {pin}));
     // The key stands behind the bar (towards -x) so that it cannot slide back to the leg.

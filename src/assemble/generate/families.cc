@@ -35,12 +35,14 @@ struct Ctx {
   double Pick(std::initializer_list<double> values) {
     return values.begin()[rng.UniformIndex(values.size())];
   }
-  // The fit of a blueprint whose overall size (bounding-box diagonal) is about `size` mm: the
+  // The fit of a blueprint whose overall size (bounding-box diagonal) is about `size` mm. The
   // planner's penetration tolerance is 2e-4 of the assembly diagonal or half an SDF voxel
-  // (part diagonal / 512), so a clearance of ~3.5e-3 of the size stays well above it.
+  // (part diagonal / 256 / 2), and its SDFs blur faces and edges by a fraction of a voxel; gaps of
+  // half a voxel made straight sweeps fail where pushes then slid through (a slider in its
+  // channel), so every clearance and gap is about 1.3 voxels of the largest part.
   void SetFit(Module& m, double size) {
-    c = std::max(0.3, U(3.2e-3, 4.0e-3) * size);
-    g = 0.5 * c;
+    c = std::max(0.3, U(5.0e-3, 6.0e-3) * size);
+    g = c;
     m.Param("clearance", c);
     m.Param("gap", g);
   }

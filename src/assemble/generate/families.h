@@ -22,7 +22,7 @@ struct CadPart {
 /// z = 0), the precedence the construction implies, the dimensions chosen.
 struct Module {
   std::string variant;
-  /// Every removal the construction allows is a straight line (false: an L-shaped slot needs
+  /// Every removal the construction intends is a straight line (false: an L-shaped slot needs
   /// two moves, which only the planner's pushes find).
   bool straight_removals = true;
   std::vector<CadPart> parts;

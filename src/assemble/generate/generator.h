@@ -43,8 +43,9 @@ struct Blueprint {
   std::uint64_t seed = 0;   ///< the run's seed
   std::uint64_t index = 0;  ///< k: the blueprint's place in the run
   std::string variant;      ///< which construction of the family (e.g. "t-slot", "plates+gears")
-  /// Every removal the construction allows is a straight translation, so the planner's sweeps
-  /// (RemovalOptions::use_physics = false) find the same sequences; false for L-shaped slots.
+  /// Every removal the construction intends is a straight translation (false: an L-shaped slot
+  /// needs two). Straight sweeps may still miss sequences in which a part swings about a single
+  /// pin, which the planner's pushes find.
   bool straight_removals = true;
   /// Named dimensions and counts chosen for this blueprint (mm, counts), in build order.
   std::vector<std::pair<std::string, double>> parameters;

@@ -715,9 +715,9 @@ Module Box(Ctx& x, int max_parts) {
 }
 
 // --- slide: sliders in a T-channel locked by a key, or bars in L-shaped slots --------------------
-Module Slide(Ctx& x, int max_parts) {
+Module Slide(Ctx& x, int max_parts, bool mix_module) {
   Module m;
-  const bool channel = x.Chance(0.5);
+  const bool channel = x.Chance(0.5) || mix_module;
   if (channel) {
     m.variant = "t-channel-key";
     const int n_s = x.I(1, std::clamp(max_parts - 2, 1, 3));
@@ -957,14 +957,14 @@ const CadPart& BasePart(const Module& m) {
 
 }  // namespace
 
-Module BuildFamily(Family family, Rng& rng, int max_parts) {
+Module BuildFamily(Family family, Rng& rng, int max_parts, bool mix_module) {
   Ctx x{rng};
   switch (family) {
     case Family::kPlates: return Plates(x, max_parts);
     case Family::kShaft: return Shaft(x, max_parts);
     case Family::kBracket: return Bracket(x, max_parts);
     case Family::kBox: return Box(x, max_parts);
-    case Family::kSlide: return Slide(x, max_parts);
+    case Family::kSlide: return Slide(x, max_parts, mix_module);
     case Family::kGears: return Gears(x, max_parts);
     case Family::kMix: return BuildMix(rng);
   }
@@ -980,7 +980,9 @@ Module BuildMix(Rng& rng) {
   const Family a = all[rng.UniformIndex(6)];
   Family b = all[rng.UniformIndex(5)];
   if (b == a) b = all[5];
-  const Module ma = BuildFamily(a, rng, x.I(3, 9)), mb = BuildFamily(b, rng, x.I(3, 9));
+  // No L-slot module in a mix: the planner's pushes did not solve one there (mix-s1-000001,
+  // bracket + L-slot: no sequence), though the same bar alone comes out by a push.
+  const Module ma = BuildFamily(a, rng, x.I(3, 9), true), mb = BuildFamily(b, rng, x.I(3, 9), true);
   const double spacing = x.U(8, 20), t = x.U(10, 14), depth = x.U(2, 2.8), rim = x.U(8, 14);
   auto param = [](const Module& mod, const char* name) {
     for (const auto& [k, v] : mod.parameters) {

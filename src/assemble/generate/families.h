@@ -39,7 +39,8 @@ struct Module {
 };
 
 /// Builds one blueprint of `family` (not kMix: BuildMix) with at most about `max_parts` parts.
-Module BuildFamily(Family family, Rng& rng, int max_parts);
+/// `mix_module`: a module of a mix (no L-slot variant, see BuildMix).
+Module BuildFamily(Family family, Rng& rng, int max_parts, bool mix_module = false);
 /// Two modules of different families side by side, each seated in a pocket of a common pallet.
 Module BuildMix(Rng& rng);
 

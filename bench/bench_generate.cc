@@ -8,7 +8,9 @@
 //
 // Times are process CPU time (all threads, getrusage), the cost per core; wall time is printed
 // beside the enumeration's.
+#include <fmt/format.h>
 #include <sys/resource.h>
+#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,9 +18,6 @@
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <fmt/format.h>
-#include <tbb/task_arena.h>
 
 #include "assemble/common/timer.h"
 #include "assemble/disassembly/planner.h"
@@ -45,7 +44,9 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-double Max(const std::vector<double>& v) { return v.empty() ? 0 : *std::max_element(v.begin(), v.end()); }
+double Max(const std::vector<double>& v) {
+  return v.empty() ? 0 : *std::max_element(v.begin(), v.end());
+}
 
 struct Enumeration {
   disassembly::DisassemblyResult result;
@@ -63,7 +64,8 @@ Enumeration Enumerate(const geometry::Assembly& assembly, bool physics, double t
   disassembly::PlannerOptions options;
   options.enumerate_all = true;
   options.time_limit_s = time_limit;
-  e.result = disassembly::PlanDisassembly(assembly, oracle, disassembly::AlwaysExecutable{}, options);
+  e.result =
+      disassembly::PlanDisassembly(assembly, oracle, disassembly::AlwaysExecutable{}, options);
   e.cpu_ms = CpuMs() - cpu0;
   e.wall_ms = wall.ElapsedMs();
   return e;
@@ -87,24 +89,27 @@ int Main(int argc, char** argv) {
     } else if (const auto f = generate::ParseFamily(arg); f) {
       families.push_back(*f);
     } else {
-      std::printf("usage: %s [--per-family N] [--max-parts P] [--seed S] [--time-limit S] [FAMILY...]\n",
-                  argv[0]);
+      std::printf(
+          "usage: %s [--per-family N] [--max-parts P] [--seed S] [--time-limit S] [FAMILY...]\n",
+          argv[0]);
       return arg == "--help" || arg == "-h" ? 0 : 2;
     }
   }
   if (families.empty()) families = generate::AllFamilies();
-  const fs::path dir = fs::temp_directory_path() / fmt::format("bench_generate_{}", static_cast<long>(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / fmt::format("bench_generate_{}", static_cast<long>(getpid()));
 
   std::printf("## bench_generate\n\n");
-  std::printf("machine: %s, %d usable CPUs (TBB concurrency %d)\n\n", CpuModel().c_str(), UsableCpus(),
-              tbb::this_task_arena::max_concurrency());
+  std::printf("machine: %s, %d usable CPUs (TBB concurrency %d)\n\n", CpuModel().c_str(),
+              UsableCpus(), tbb::this_task_arena::max_concurrency());
   std::printf(
       "target: >= 1 blueprint per second per core including the planner's full enumeration, for "
       "blueprints up to 10 parts. Per family the first %d blueprints (seed %llu) with at most %d "
       "parts; times are CPU ms per blueprint (all threads), enumeration = load + oracle setup + "
       "PlanDisassembly(enumerate_all), time limit %.0f s. \"sweeps only\" repeats it with "
       "use_physics = false; \"agrees\" counts blueprints where both find the same number of "
-      "sequences. \"pushes\" = removals of the reported sequence that needed a pushed simulation.\n\n",
+      "sequences. \"pushes\" = removals of the reported sequence that needed a pushed "
+      "simulation.\n\n",
       per_family, static_cast<unsigned long long>(seed), max_parts, time_limit);
   std::printf(
       "| family | blueprints | parts min / median / max | generate ms | enumerate ms median / max "
@@ -139,17 +144,23 @@ int Main(int argc, char** argv) {
       sweep_ms.push_back(load_ms + sweeps.cpu_ms);
       agrees += ok && sweeps.result.status == disassembly::PlanStatus::kSolved &&
                 sweeps.result.num_sequences == full.result.num_sequences;
-      std::fprintf(stderr, "  %s: %zu parts (%s), %s, %.0f sequences, %.0f ms (sweeps only %.0f ms, %.0f sequences)\n",
-                   bp.id.c_str(), bp.parts.size(), bp.variant.c_str(), disassembly::ToString(full.result.status),
-                   full.result.num_sequences, full.cpu_ms, sweeps.cpu_ms, sweeps.result.num_sequences);
+      std::fprintf(stderr,
+                   "  %s: %zu parts (%s), %s, %.0f sequences, %.0f ms (sweeps only %.0f ms, %.0f "
+                   "sequences)\n",
+                   bp.id.c_str(), bp.parts.size(), bp.variant.c_str(),
+                   disassembly::ToString(full.result.status), full.result.num_sequences,
+                   full.cpu_ms, sweeps.cpu_ms, sweeps.result.num_sequences);
       fs::remove_all(dir / bp.id);
     }
     const double per_blueprint = Median(gen_ms) + Median(enum_ms);
-    std::printf("| %s | %zu | %.0f / %.0f / %.0f | %.0f | %.0f / %.0f | %.0f | %.0f | %d / %zu | %d / %d | %.0f / %.0f | %d / %zu | %.2f |\n",
-                generate::ToString(family), parts.size(), parts.empty() ? 0 : *std::min_element(parts.begin(), parts.end()),
-                Median(parts), Max(parts), Median(gen_ms), Median(enum_ms), Max(enum_ms), Median(enum_wall),
-                Median(sequences), solved, parts.size(), pushes, removals, Median(sweep_ms), Max(sweep_ms), agrees,
-                parts.size(), per_blueprint > 0 ? 1000 / per_blueprint : 0);
+    std::printf(
+        "| %s | %zu | %.0f / %.0f / %.0f | %.0f | %.0f / %.0f | %.0f | %.0f | %d / %zu | %d / %d | "
+        "%.0f / %.0f | %d / %zu | %.2f |\n",
+        generate::ToString(family), parts.size(),
+        parts.empty() ? 0 : *std::min_element(parts.begin(), parts.end()), Median(parts),
+        Max(parts), Median(gen_ms), Median(enum_ms), Max(enum_ms), Median(enum_wall),
+        Median(sequences), solved, parts.size(), pushes, removals, Median(sweep_ms), Max(sweep_ms),
+        agrees, parts.size(), per_blueprint > 0 ? 1000 / per_blueprint : 0);
     std::fflush(stdout);
   }
   std::error_code ec;

@@ -62,7 +62,8 @@ TEST_P(PlannerOnFamilyTest, EveryFeasibleSequenceRespectsThePrecedence) {
   // A mix has 8 parts and more (minutes with pushes); its modules are the families checked here,
   // the mix itself below with sweeps.
   if (GetParam() == Family::kMix) GTEST_SKIP() << "checked with sweeps only";
-  CheckPrecedence(GetParam(), 1, GetParam() == Family::kShaft ? 8 : 6, true);  // a shaft unit has 8 or more
+  CheckPrecedence(GetParam(), 1, GetParam() == Family::kShaft ? 8 : 6,
+                  true);  // a shaft unit has 8 or more
 }
 
 // Larger blueprints with straight sweeps only (the intended removals of these constructions are

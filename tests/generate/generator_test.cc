@@ -3,13 +3,13 @@
 // expected precedence are in generate_planner_test.cc (label slow).
 #include "assemble/generate/generator.h"
 
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
 #include <algorithm>
 #include <map>
-#include <set>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
+#include <set>
 
 #include "assemble/common/error.h"
 #include "assemble/common/interrupt.h"
@@ -40,8 +40,9 @@ TEST_P(FamilyTest, MeshesAreWatertight) {
       EXPECT_TRUE(ids.insert(p.id).second) << p.id;
       geometry::MeshReport report;
       const geometry::TriangleMesh cleaned = geometry::CleanMesh(p.mesh, {}, &report);
-      EXPECT_TRUE(report.topology.watertight()) << p.id << ": " << report.topology.open_edges << " open, "
-                                                << report.topology.inconsistent_edges << " inconsistent";
+      EXPECT_TRUE(report.topology.watertight())
+          << p.id << ": " << report.topology.open_edges << " open, "
+          << report.topology.inconsistent_edges << " inconsistent";
       EXPECT_EQ(report.topology.shells, 1u) << p.id;
       EXPECT_FALSE(report.flipped_inside_out) << p.id;
       EXPECT_EQ(cleaned.num_faces(), p.mesh.num_faces()) << p.id;
@@ -52,9 +53,14 @@ TEST_P(FamilyTest, MeshesAreWatertight) {
     std::map<std::string, int> kinds;
     for (const GeneratedPart& p : bp.parts) ++kinds[p.kind];
     for (const auto& [name, value] : bp.parameters) {
-      for (const auto& [param, kind] : {std::pair{"bolts", "bolt"}, {"pins", "pin"}, {"gears", "gear"},
-                                        {"panels", "panel"}, {"latches", "latch"}, {"sliders", "slider"},
-                                        {"bars", "bar"}, {"brackets", "bracket"}}) {
+      for (const auto& [param, kind] : {std::pair{"bolts", "bolt"},
+                                        {"pins", "pin"},
+                                        {"gears", "gear"},
+                                        {"panels", "panel"},
+                                        {"latches", "latch"},
+                                        {"sliders", "slider"},
+                                        {"bars", "bar"},
+                                        {"brackets", "bracket"}}) {
         if (name == param) {
           EXPECT_EQ(kinds[kind], value) << name;
         }
@@ -76,14 +82,16 @@ TEST_P(FamilyTest, PartsNeverInterpenetrate) {
     SCOPED_TRACE(bp.id + " " + bp.variant);
     std::vector<std::unique_ptr<geometry::CollisionMesh>> meshes;
     std::vector<geometry::PenetrationBody> bodies;
-    for (const GeneratedPart& p : bp.parts) meshes.push_back(std::make_unique<geometry::CollisionMesh>(p.mesh));
+    for (const GeneratedPart& p : bp.parts)
+      meshes.push_back(std::make_unique<geometry::CollisionMesh>(p.mesh));
     for (const auto& m : meshes) bodies.push_back(geometry::MakePenetrationBody(*m, 2048));
     const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
     double smallest_gap = std::numeric_limits<double>::infinity();
     for (std::size_t a = 0; a < bp.parts.size(); ++a) {
       for (std::size_t b = a + 1; b < bp.parts.size(); ++b) {
         Eigen::AlignedBox3d box_a = bp.parts[a].mesh.Bounds(), box_b = bp.parts[b].mesh.Bounds();
-        box_a.extend(box_a.min() - Eigen::Vector3d::Constant(1)).extend(box_a.max() + Eigen::Vector3d::Constant(1));
+        box_a.extend(box_a.min() - Eigen::Vector3d::Constant(1))
+            .extend(box_a.max() + Eigen::Vector3d::Constant(1));
         if (!box_a.intersects(box_b)) continue;
         const geometry::DistanceResult d = geometry::Distance(*meshes[a], I, *meshes[b], I);
         EXPECT_FALSE(d.colliding) << bp.parts[a].id << " / " << bp.parts[b].id;
@@ -133,13 +141,15 @@ TEST(GeneratorTest, PartCountsSpreadFromTwoToAboutTwenty) {
   EXPECT_LE(smallest, 3u);
   EXPECT_GE(largest, 14u);
   // Even the smallest part budget gives an assembly (two parts at least).
-  for (std::uint64_t k = 0; k < 60; ++k) EXPECT_GE(GenerateBlueprint(Family::kBox, 3, k).parts.size(), 2u) << k;
+  for (std::uint64_t k = 0; k < 60; ++k)
+    EXPECT_GE(GenerateBlueprint(Family::kBox, 3, k).parts.size(), 2u) << k;
 }
 
 std::map<std::string, std::string> FolderBytes(const fs::path& root) {
   std::map<std::string, std::string> files;
   for (const auto& entry : fs::recursive_directory_iterator(root)) {
-    if (entry.is_regular_file()) files[fs::relative(entry.path(), root).string()] = testing::ReadFile(entry.path());
+    if (entry.is_regular_file())
+      files[fs::relative(entry.path(), root).string()] = testing::ReadFile(entry.path());
   }
   return files;
 }
@@ -218,7 +228,8 @@ TEST(GeneratorTest, LoaderReadsTheBlueprintFolder) {
     const geometry::Part& part = loaded.assembly.part(*index);
     EXPECT_TRUE(part.mesh_report.topology.watertight()) << p.id;
     EXPECT_EQ(part.mesh.num_faces(), p.mesh.num_faces()) << p.id;
-    EXPECT_NEAR(geometry::SignedVolume(part.mesh), geometry::SignedVolume(p.mesh), 1e-3 * geometry::SignedVolume(p.mesh));
+    EXPECT_NEAR(geometry::SignedVolume(part.mesh), geometry::SignedVolume(p.mesh),
+                1e-3 * geometry::SignedVolume(p.mesh));
   }
   const nlohmann::json j = nlohmann::json::parse(testing::ReadFile(dir / bp.id / "blueprint.json"));
   EXPECT_EQ(j["format"], "assemble-blueprint/1");
@@ -229,8 +240,10 @@ TEST(GeneratorTest, LoaderReadsTheBlueprintFolder) {
   EXPECT_FALSE(j["precedence"].empty());
 
   // A blueprint.json with bad units is refused, naming the file.
-  testing::WriteFile(dir / bp.id / "blueprint.json", R"({"format": "assemble-blueprint/1", "units": "furlong"})");
-  ASSEMBLE_EXPECT_THROWS_MESSAGE(io::LoadAssembly(dir / bp.id), InputError, "blueprint.json: 'units'");
+  testing::WriteFile(dir / bp.id / "blueprint.json",
+                     R"({"format": "assemble-blueprint/1", "units": "furlong"})");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(io::LoadAssembly(dir / bp.id), InputError,
+                                 "blueprint.json: 'units'");
   // Any other JSON beside the meshes is not ours and is ignored.
   testing::WriteFile(dir / bp.id / "blueprint.json", R"({"something": "else"})");
   EXPECT_EQ(io::LoadAssembly(dir / bp.id).assembly.units(), geometry::Units::kUnknown);
@@ -260,18 +273,18 @@ TEST(GeneratorTest, BadOptionsAreInputErrors) {
 TEST(GenerateCliTest, WritesBlueprintsAndRefusesBadOptions) {
   TempDir dir;
   const std::string bin = ASSEMBLE_BINARY;
-  const testing::CommandResult ok =
-      testing::RunCommand(bin + " generate --family gears --count 2 --seed 4 -o " + (dir / "g").string());
+  const testing::CommandResult ok = testing::RunCommand(
+      bin + " generate --family gears --count 2 --seed 4 -o " + (dir / "g").string());
   EXPECT_EQ(ok.exit_code, 0) << ok.err;
   EXPECT_TRUE(fs::exists(dir / "g" / BlueprintId(Family::kGears, 4, 1) / "blueprint.json"));
   EXPECT_NE(ok.out.find("2 written"), std::string::npos) << ok.out;
-  const testing::CommandResult again =
-      testing::RunCommand(bin + " generate --family gears --count 2 --seed 4 -o " + (dir / "g").string());
+  const testing::CommandResult again = testing::RunCommand(
+      bin + " generate --family gears --count 2 --seed 4 -o " + (dir / "g").string());
   EXPECT_NE(again.out.find("0 written"), std::string::npos) << again.out;
   EXPECT_NE(again.out.find("2 already there"), std::string::npos) << again.out;
   // The other verbs take the folder.
-  const testing::CommandResult inspect =
-      testing::RunCommand(bin + " inspect " + (dir / "g" / BlueprintId(Family::kGears, 4, 1)).string());
+  const testing::CommandResult inspect = testing::RunCommand(
+      bin + " inspect " + (dir / "g" / BlueprintId(Family::kGears, 4, 1)).string());
   EXPECT_EQ(inspect.exit_code, 0) << inspect.err;
   const std::string units_line = inspect.out.substr(inspect.out.find("\nunits"), 40);
   EXPECT_NE(units_line.find(" mm "), std::string::npos) << inspect.out;

@@ -28,7 +28,8 @@ Runner AddGenerateCommand(CLI::App& app) {
                   "plates, shaft, bracket, box, slide, gears, mix, or all (cycles through them); "
                   "default mix");
   cmd->add_option("--count", args->count, "Number of blueprints (k = 0 .. count-1)")->required();
-  cmd->add_option("--seed", args->seed, "Seed: blueprint k depends only on (seed, family, k); default 1");
+  cmd->add_option("--seed", args->seed,
+                  "Seed: blueprint k depends only on (seed, family, k); default 1");
   cmd->add_option("-o,--out", args->out, "Output folder")->required();
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");
   return [args]() {
@@ -41,8 +42,8 @@ Runner AddGenerateCommand(CLI::App& app) {
     options.show_progress = !args->no_progress;
     const generate::CorpusResult r = generate::GenerateCorpus(options);
     std::printf("seed       %llu\n", static_cast<unsigned long long>(args->seed));
-    std::printf("blueprints %zu written (%zu parts), %zu already there, in %.1f s -> %s\n", r.written,
-                r.parts, r.skipped, r.seconds, args->out.c_str());
+    std::printf("blueprints %zu written (%zu parts), %zu already there, in %.1f s -> %s\n",
+                r.written, r.parts, r.skipped, r.seconds, args->out.c_str());
     if (r.interrupted) {
       std::printf("interrupted: the blueprints written are complete; run again to finish\n");
       return kExitBadInput;

@@ -1,8 +1,6 @@
 #include "assemble/generate/cad.h"
 
-#include <algorithm>
-#include <cmath>
-#include <stdexcept>
+#include <fmt/format.h>
 
 #include <BRepAlgoAPI_Cut.hxx>
 #include <BRepAlgoAPI_Fuse.hxx>
@@ -17,6 +15,7 @@
 #include <BRepPrimAPI_MakePrism.hxx>
 #include <BRepPrimAPI_MakeRevol.hxx>
 #include <BRep_Tool.hxx>
+#include <Eigen/Geometry>
 #include <GProp_GProps.hxx>
 #include <Poly_Triangulation.hxx>
 #include <TopExp_Explorer.hxx>
@@ -25,14 +24,14 @@
 #include <TopoDS.hxx>
 #include <TopoDS_Face.hxx>
 #include <TopoDS_Wire.hxx>
+#include <algorithm>
+#include <cmath>
 #include <gp_Ax1.hxx>
 #include <gp_Ax2.hxx>
 #include <gp_Circ.hxx>
 #include <gp_Pln.hxx>
 #include <gp_Trsf.hxx>
-
-#include <Eigen/Geometry>
-#include <fmt/format.h>
+#include <stdexcept>
 
 #include "assemble/geometry/mesh_clean.h"
 

@@ -4,11 +4,10 @@
 // their tessellation into closed triangle meshes. The only header of the project that includes
 // OCCT; never include it from a public header (generate/generator.h keeps to plain types).
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <TopoDS_Shape.hxx>
+#include <string>
+#include <vector>
 
 #include "assemble/geometry/triangle_mesh.h"
 

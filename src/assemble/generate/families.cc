@@ -5,13 +5,13 @@
 // (docs/architecture.md, "The generator", says why); fasteners have no threads.
 #include "assemble/generate/families.h"
 
-#include <algorithm>
-#include <cmath>
-#include <stdexcept>
+#include <fmt/format.h>
 
 #include <BRepBndLib.hxx>
 #include <Bnd_Box.hxx>
-#include <fmt/format.h>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
 
 namespace assemble::generate::internal {
 namespace {
@@ -30,7 +30,9 @@ struct Ctx {
   double g = 0.2;
 
   double U(double lo, double hi) { return rng.Uniform(lo, hi); }
-  int I(int lo, int hi) { return hi <= lo ? lo : lo + static_cast<int>(rng.UniformIndex(hi - lo + 1)); }
+  int I(int lo, int hi) {
+    return hi <= lo ? lo : lo + static_cast<int>(rng.UniformIndex(hi - lo + 1));
+  }
   bool Chance(double p) { return rng.Uniform() < p; }
   double Pick(std::initializer_list<double> values) {
     return values.begin()[rng.UniformIndex(values.size())];
@@ -57,11 +59,17 @@ std::vector<Vec2> Rect(double x0, double y0, double x1, double y1) {
 // A bolt or cap screw: shank of diameter d from its tip (local h = 0) up `shank` long, then a
 // round head of diameter head_d and height head_h; small chamfers. Placed with its tip at `tip`
 // and the head towards `axis`.
-Solid Bolt(double d, double shank, double head_d, double head_h, const Vec3& tip, const Vec3& axis) {
+Solid Bolt(double d, double shank, double head_d, double head_h, const Vec3& tip,
+           const Vec3& axis) {
   const double r = 0.5 * d, R = 0.5 * head_d, ch = std::min(0.1 * d, 0.6);
-  const std::vector<Vec2> profile = {{0, 0},           {r - ch, 0},           {r, ch},
-                                     {r, shank},       {R, shank},            {R, shank + head_h - ch},
-                                     {R - ch, shank + head_h}, {0, shank + head_h}};
+  const std::vector<Vec2> profile = {{0, 0},
+                                     {r - ch, 0},
+                                     {r, ch},
+                                     {r, shank},
+                                     {R, shank},
+                                     {R, shank + head_h - ch},
+                                     {R - ch, shank + head_h},
+                                     {0, shank + head_h}};
   return cad::Placed(cad::Revolve(profile), tip, axis);
 }
 
@@ -74,8 +82,9 @@ Solid Ring(double r_in, double r_out, double length, const Vec3& base, const Vec
 // A plain round pin with chamfered ends.
 Solid Pin(double r, double length, const Vec3& base, const Vec3& axis) {
   const double ch = std::min(0.15 * r, 0.5);
-  return cad::Placed(cad::Revolve({{0, 0}, {r - ch, 0}, {r, ch}, {r, length - ch}, {r - ch, length}, {0, length}}),
-                     base, axis);
+  return cad::Placed(
+      cad::Revolve({{0, 0}, {r - ch, 0}, {r, ch}, {r, length - ch}, {r - ch, length}, {0, length}}),
+      base, axis);
 }
 
 // Hexagon nut (width across flats s, height m) with a plain bore, along z from z0.
@@ -91,7 +100,8 @@ Solid Nut(double s, double m, double bore_r, const Vec3& base) {
 std::vector<Vec2> GearOutline(double module, int teeth, double phase) {
   const double rp = 0.5 * module * teeth, ra = rp + module, rf = rp - 1.25 * module;
   const double half_pitch_width = 0.2 * kPi * module, slope = std::tan(20.0 * kPi / 180);
-  const double wa = half_pitch_width - slope * module, wf = half_pitch_width + slope * 1.25 * module;
+  const double wa = half_pitch_width - slope * module,
+               wf = half_pitch_width + slope * 1.25 * module;
   std::vector<Vec2> points;
   for (int k = 0; k < teeth; ++k) {
     const double t = phase + 2 * kPi * k / teeth;
@@ -197,7 +207,8 @@ Module Plates(Ctx& x, int max_parts) {
     // T-slots run the full length: pins must clear every slot's cavity.
     if (tslot) {
       for (const Vec2& p : pins) {
-        for (const Vec2& b : bolts) ok = ok && std::abs(p.y() - b.y()) > 0.5 * cavity_w + pin_r + c + 3;
+        for (const Vec2& b : bolts)
+          ok = ok && std::abs(p.y() - b.y()) > 0.5 * cavity_w + pin_r + c + 3;
       }
     }
     if (ok) break;
@@ -218,7 +229,8 @@ Module Plates(Ctx& x, int max_parts) {
   if (tslot) {
     std::vector<double> slot_ys;
     for (const Vec2& b : bolts) {
-      if (std::find(slot_ys.begin(), slot_ys.end(), b.y()) == slot_ys.end()) slot_ys.push_back(b.y());
+      if (std::find(slot_ys.begin(), slot_ys.end(), b.y()) == slot_ys.end())
+        slot_ys.push_back(b.y());
     }
     for (double y : slot_ys) {
       const double z_cf = T - lip - cavity_h;
@@ -229,13 +241,15 @@ Module Plates(Ctx& x, int max_parts) {
     for (const Vec2& b : bolts) {
       Profile hex;
       hex.outer = cad::Hexagon(nut_s + 2 * c);
-      cuts.push_back(cad::Translated(cad::PrismZ(hex, 0, pocket_depth + 1), {b.x(), b.y(), T - pocket_depth}));
-      cuts.push_back(cad::Cylinder({b.x(), b.y(), T - pocket_depth - tip_hole}, Vec3::UnitZ(), 0.5 * d + c,
-                                   tip_hole + 0.5));
+      cuts.push_back(
+          cad::Translated(cad::PrismZ(hex, 0, pocket_depth + 1), {b.x(), b.y(), T - pocket_depth}));
+      cuts.push_back(cad::Cylinder({b.x(), b.y(), T - pocket_depth - tip_hole}, Vec3::UnitZ(),
+                                   0.5 * d + c, tip_hole + 0.5));
     }
   }
   for (const Vec2& p : pins) {
-    cuts.push_back(cad::Cylinder({p.x(), p.y(), T - pin_hole}, Vec3::UnitZ(), pin_r + c, pin_hole + 1));
+    cuts.push_back(
+        cad::Cylinder({p.x(), p.y(), T - pin_hole}, Vec3::UnitZ(), pin_r + c, pin_hole + 1));
   }
   m.Add("base", "base", cad::Cut(cad::Box({-0.5 * L, -0.5 * W, 0}, {0.5 * L, 0.5 * W, T}), cuts));
 
@@ -253,7 +267,8 @@ Module Plates(Ctx& x, int max_parts) {
   }
   const double z_top = z;
   for (int k = 0; k + 1 < n_plates && n_bolts > 0 && tslot; ++k) {
-    m.Before(plate_ids[k], plate_ids[k + 1], "the upper plate holds it down and the bolts hold it sideways");
+    m.Before(plate_ids[k], plate_ids[k + 1],
+             "the upper plate holds it down and the bolts hold it sideways");
   }
 
   // Bolt stacks.
@@ -264,28 +279,36 @@ Module Plates(Ctx& x, int max_parts) {
       const double z_head = T - lip - cavity_h + g;  // head bottom
       const double z_washer = z_top + g, z_nut = z_washer + washer_t + g;
       const double z_tip = z_nut + nut_m + 0.3 * d;
-      m.Add(bolt, "bolt", Bolt(d, z_tip - z_head - head_h, head_d, head_h, {b.x(), b.y(), z_tip}, -Vec3::UnitZ()));
-      m.Add(washer, "washer", Ring(0.5 * d + c, washer_r, washer_t, {b.x(), b.y(), z_washer}, Vec3::UnitZ()));
+      m.Add(
+          bolt, "bolt",
+          Bolt(d, z_tip - z_head - head_h, head_d, head_h, {b.x(), b.y(), z_tip}, -Vec3::UnitZ()));
+      m.Add(washer, "washer",
+            Ring(0.5 * d + c, washer_r, washer_t, {b.x(), b.y(), z_washer}, Vec3::UnitZ()));
       m.Add(nut, "nut", Nut(nut_s, nut_m, 0.5 * d + c, {b.x(), b.y(), z_nut}));
-      for (const std::string& plate : plate_ids) m.Before(bolt, plate, "its shank goes through the plate, its head is in the T-slot");
+      for (const std::string& plate : plate_ids)
+        m.Before(bolt, plate, "its shank goes through the plate, its head is in the T-slot");
       m.Before(plate_ids.back(), washer, "the washer sits on the plate around the bolt");
       m.Before(washer, nut, "the nut sits on the washer");
     } else {
       const double z_nut = T - g - nut_m;
       const double z_washer = z_top + g, z_head = z_washer + washer_t + g;
       const double z_tip = T - pocket_depth - tip_hole + g;
-      m.Add(bolt, "bolt", Bolt(d, z_head - z_tip, head_d, head_h, {b.x(), b.y(), z_tip}, Vec3::UnitZ()));
-      m.Add(washer, "washer", Ring(0.5 * d + c, washer_r, washer_t, {b.x(), b.y(), z_washer}, Vec3::UnitZ()));
+      m.Add(bolt, "bolt",
+            Bolt(d, z_head - z_tip, head_d, head_h, {b.x(), b.y(), z_tip}, Vec3::UnitZ()));
+      m.Add(washer, "washer",
+            Ring(0.5 * d + c, washer_r, washer_t, {b.x(), b.y(), z_washer}, Vec3::UnitZ()));
       m.Add(nut, "nut", Nut(nut_s, nut_m, 0.5 * d + c, {b.x(), b.y(), z_nut}));
       m.Before(nut, plate_ids.front(), "the captive nut sits in its pocket under the plate");
       m.Before(washer, bolt, "the washer sits under the bolt head");
-      for (const std::string& plate : plate_ids) m.Before(plate, bolt, "the bolt goes through the plate");
+      for (const std::string& plate : plate_ids)
+        m.Before(plate, bolt, "the bolt goes through the plate");
     }
   }
   for (int k = 0; k < n_pins; ++k) {
     const Vec2& p = pins[k];
     const double z0 = T - pin_hole + g;
-    m.Add(Id("pin", k), "pin", Pin(pin_r, z_top + x.U(0.2, 0.8) * pin_r * 2 - z0, {p.x(), p.y(), z0}, Vec3::UnitZ()));
+    m.Add(Id("pin", k), "pin",
+          Pin(pin_r, z_top + x.U(0.2, 0.8) * pin_r * 2 - z0, {p.x(), p.y(), z0}, Vec3::UnitZ()));
   }
   return m;
 }
@@ -309,7 +332,8 @@ Module Shaft(Ctx& x, int max_parts) {
   budget -= 2 * end_retainer;
   // Screws per cap: 0, 2, 3 or 4, as many as the part budget allows (two caps).
   int cap_screws = static_cast<int>(x.Pick({0, 2, 3, 4}));
-  while (cap_screws > 0 && 2 * cap_screws > budget) cap_screws = cap_screws == 2 ? 0 : cap_screws - 1;
+  while (cap_screws > 0 && 2 * cap_screws > budget)
+    cap_screws = cap_screws == 2 ? 0 : cap_screws - 1;
   x.SetFit(m, 1.6 * S + 60);
   const double c = x.c, g = x.g;
 
@@ -325,7 +349,7 @@ Module Shaft(Ctx& x, int max_parts) {
 
   // Along x: the uprights' inner faces at ±S/2, outer faces at ±(S/2 + t_u).
   const double xo = 0.5 * S + t_u;
-  const double x_cap_out = xo + g + t_c;                          // right cap's outer face
+  const double x_cap_out = xo + g + t_c;  // right cap's outer face
   // The spacer leaves room for the right stop lip under it (after the cap screws' heads).
   const double heads = cap_screws > 0 ? screw_head_h + g : 0, w_lip = 4;
   const double x_sp0 = x_cap_out + g, l_sp = spacer ? heads + w_lip + 2 * g + x.U(1, 6) : 0;
@@ -337,7 +361,8 @@ Module Shaft(Ctx& x, int max_parts) {
   double gear_m = 0, gear_z = 0;
   if (gear) {
     gear_m = x.Pick({1.5, 2, 2.5});
-    gear_z = x.I(std::max(14, static_cast<int>(std::ceil(2 * (rC + c + 4 + 1.25 * gear_m) / gear_m))), 40);
+    gear_z = x.I(
+        std::max(14, static_cast<int>(std::ceil(2 * (rC + c + 4 + 1.25 * gear_m) / gear_m))), 40);
     R_p = 0.5 * gear_m * gear_z + gear_m;
   }
   const double z_a = std::max(T_b + R_cap + 3, R_p + 6);
@@ -367,13 +392,22 @@ Module Shaft(Ctx& x, int max_parts) {
     // local y is -z.
     std::vector<Vec2> u_profile = {{x_b0, 0}, {x_b1, 0}};
     if (right_lip) {
-      u_profile.insert(u_profile.end(), {{x_b1, -z_lip}, {x_b1 - w_lip, -z_lip}, {x_b1 - w_lip, -T_b}});
+      u_profile.insert(u_profile.end(),
+                       {{x_b1, -z_lip}, {x_b1 - w_lip, -z_lip}, {x_b1 - w_lip, -T_b}});
     } else {
       u_profile.push_back({x_b1, -T_b});
     }
-    u_profile.insert(u_profile.end(), {{xo, -T_b}, {xo, -H_u}, {0.5 * S, -H_u}, {0.5 * S, -T_b}, {-0.5 * S, -T_b},
-                                       {-0.5 * S, -H_u}, {-xo, -H_u}, {-xo, -T_b}, {x_b0 + w_lip, -T_b},
-                                       {x_b0 + w_lip, -z_lip}, {x_b0, -z_lip}});
+    u_profile.insert(u_profile.end(), {{xo, -T_b},
+                                       {xo, -H_u},
+                                       {0.5 * S, -H_u},
+                                       {0.5 * S, -T_b},
+                                       {-0.5 * S, -T_b},
+                                       {-0.5 * S, -H_u},
+                                       {-xo, -H_u},
+                                       {-xo, -T_b},
+                                       {x_b0 + w_lip, -T_b},
+                                       {x_b0 + w_lip, -z_lip},
+                                       {x_b0, -z_lip}});
     Profile p;
     p.outer = u_profile;
     const Solid housing_raw =
@@ -387,7 +421,8 @@ Module Shaft(Ctx& x, int max_parts) {
       for (int k = 0; k < cap_screws; ++k) {
         const double a = kPi / 4 + 2 * kPi * k / cap_screws;
         const Vec3 p0(side == 0 ? -xo - 1 : xo + 1, r_bc * std::cos(a), z_a + r_bc * std::sin(a));
-        cuts.push_back(cad::Cylinder(p0, side == 0 ? Vec3(Vec3::UnitX()) : Vec3(-Vec3::UnitX()), 0.5 * ds + c, 1 + 1.6 * ds));
+        cuts.push_back(cad::Cylinder(p0, side == 0 ? Vec3(Vec3::UnitX()) : Vec3(-Vec3::UnitX()),
+                                     0.5 * ds + c, 1 + 1.6 * ds));
       }
     }
     m.Add("housing", "housing", cad::Cut(housing_raw, cuts));
@@ -404,7 +439,8 @@ Module Shaft(Ctx& x, int max_parts) {
       const double a = kPi / 4 + 2 * kPi * k / cap_screws;
       // Local (u, v) of a cap placed along ±x: u -> world ±y or z; use the placement's frame.
       // Local u runs along world +y on the right cap and -y on the left one (below).
-      p.circle_holes.push_back({Vec2((side == 0 ? -1 : 1) * r_bc * std::cos(a), r_bc * std::sin(a)), 0.5 * ds + c});
+      p.circle_holes.push_back(
+          {Vec2((side == 0 ? -1 : 1) * r_bc * std::cos(a), r_bc * std::sin(a)), 0.5 * ds + c});
     }
     // Local z runs outward along x; local x along ±y so that local y is world +z on both sides.
     const Vec3 axis = side == 0 ? Vec3(-Vec3::UnitX()) : Vec3(Vec3::UnitX());
@@ -417,7 +453,8 @@ Module Shaft(Ctx& x, int max_parts) {
     }
     for (int k = 0; k < cap_screws; ++k) {
       const double a = kPi / 4 + 2 * kPi * k / cap_screws;
-      const Vec3 tip(side == 0 ? -xo + 1.4 * ds : xo - 1.4 * ds, r_bc * std::cos(a), z_a + r_bc * std::sin(a));
+      const Vec3 tip(side == 0 ? -xo + 1.4 * ds : xo - 1.4 * ds, r_bc * std::cos(a),
+                     z_a + r_bc * std::sin(a));
       const double shank = 1.4 * ds + g + t_c + g;
       const std::string screw = fmt::format("cap{}_screw{}", side + 1, k + 1);
       m.Add(screw, "screw", Bolt(ds, shank, screw_head_d, screw_head_h, tip, axis));
@@ -430,9 +467,11 @@ Module Shaft(Ctx& x, int max_parts) {
   const double x_end = x_p1 - g;
   const double r_eb = 0.5 * de + c, eb_depth = 1.6 * de;
   {
-    std::vector<Vec2> profile = {{0, x_left}, {rA, x_left}, {rA, x_AB}, {rB, x_AB}, {rB, x_BC}, {rC, x_BC}, {rC, x_end}};
+    std::vector<Vec2> profile = {{0, x_left}, {rA, x_left}, {rA, x_AB}, {rB, x_AB},
+                                 {rB, x_BC},  {rC, x_BC},   {rC, x_end}};
     if (end_retainer) {
-      profile.insert(profile.end(), {{r_eb, x_end}, {r_eb, x_end - eb_depth}, {0, x_end - eb_depth}});
+      profile.insert(profile.end(),
+                     {{r_eb, x_end}, {r_eb, x_end - eb_depth}, {0, x_end - eb_depth}});
     } else {
       profile.push_back({0, x_end});
     }
@@ -447,13 +486,15 @@ Module Shaft(Ctx& x, int max_parts) {
   // A set collar between the uprights: with it and the shaft in, the housing cannot slide off.
   {
     const double l_col = x.U(4, 8);
-    m.Add("collar", "collar", Ring(rB + c, rB + x.U(3, 5), l_col, {0.5 * S - g - l_col, 0, z_a}, Vec3::UnitX()));
+    m.Add("collar", "collar",
+          Ring(rB + c, rB + x.U(3, 5), l_col, {0.5 * S - g - l_col, 0, z_a}, Vec3::UnitX()));
     m.Before("collar", "shaft", "the collar sits between the uprights around the shaft");
   }
   m.Before("cap2", first_on_shaft, "it covers the cap's hole");
   if (gear) {
     m.Add("pulley", "gear",
-          cad::Placed(Gear(gear_m, static_cast<int>(gear_z), 0, rC + c, w_p), {x_p0, 0, z_a}, Vec3::UnitX(), Vec3::UnitY()));
+          cad::Placed(Gear(gear_m, static_cast<int>(gear_z), 0, rC + c, w_p), {x_p0, 0, z_a},
+                      Vec3::UnitX(), Vec3::UnitY()));
   } else {
     std::vector<Vec2> profile = {{rC + c, 0}, {R_p, 0}};
     const double pitch = (w_p - 4) / grooves, gw = 0.8 * pitch, gd = 0.6 * gw;
@@ -468,7 +509,8 @@ Module Shaft(Ctx& x, int max_parts) {
     const double tw = x.U(3, 4), x_w = x_p1 + g;
     m.Add("end_washer", "washer", Ring(r_eb, rC + c + x.U(3, 5), tw, {x_w, 0, z_a}, Vec3::UnitX()));
     const double x_tip = x_end - 1.4 * de;
-    m.Add("end_screw", "screw", Bolt(de, x_w + tw + g - x_tip, 1.6 * de, 0.7 * de, {x_tip, 0, z_a}, Vec3::UnitX()));
+    m.Add("end_screw", "screw",
+          Bolt(de, x_w + tw + g - x_tip, 1.6 * de, 0.7 * de, {x_tip, 0, z_a}, Vec3::UnitX()));
     m.Before("pulley", "end_washer", "the end washer retains the pulley");
     m.Before("end_washer", "end_screw", "the screw holds the end washer");
   }
@@ -522,23 +564,28 @@ Module Bracket(Ctx& x, int max_parts) {
     x_hi = std::max(x_hi, x_foot);
     std::vector<Vec2> prof;
     if (sgn < 0) {
-      prof = {{x_foot, -z0}, {x_in, -z0}, {x_in, -(z0 + h)}, {x_out, -(z0 + h)}, {x_out, -(z0 + t)}, {x_foot, -(z0 + t)}};
+      prof = {{x_foot, -z0},      {x_in, -z0},        {x_in, -(z0 + h)},
+              {x_out, -(z0 + h)}, {x_out, -(z0 + t)}, {x_foot, -(z0 + t)}};
     } else {
-      prof = {{x_in, -z0}, {x_foot, -z0}, {x_foot, -(z0 + t)}, {x_out, -(z0 + t)}, {x_out, -(z0 + h)}, {x_in, -(z0 + h)}};
+      prof = {{x_in, -z0},        {x_foot, -z0},      {x_foot, -(z0 + t)},
+              {x_out, -(z0 + t)}, {x_out, -(z0 + h)}, {x_in, -(z0 + h)}};
     }
     Profile p;
     p.outer = prof;
-    Solid bracket = cad::Placed(cad::PrismZ(p, -0.5 * b, b), Vec3::Zero(), Vec3::UnitY(), Vec3::UnitX());
+    Solid bracket =
+        cad::Placed(cad::PrismZ(p, -0.5 * b, b), Vec3::Zero(), Vec3::UnitY(), Vec3::UnitX());
     std::vector<Solid> cuts;
     const std::string id = Id("bracket", k);
     const double x_fs = x_out + sgn * 0.5 * a;
     for (int s = 0; s < n_fs; ++s) {
       const double y = n_fs == 1 ? 0 : (s == 0 ? -0.25 : 0.25) * b;
       cuts.push_back(cad::Cylinder({x_fs, y, z0 - 1}, Vec3::UnitZ(), 0.5 * d + c, t + 2));
-      base_cuts.push_back(cad::Cylinder({x_fs, y, floor_z - 1.5 * d}, Vec3::UnitZ(), 0.5 * d + c, 1.5 * d + 1));
+      base_cuts.push_back(
+          cad::Cylinder({x_fs, y, floor_z - 1.5 * d}, Vec3::UnitZ(), 0.5 * d + c, 1.5 * d + 1));
       const std::string screw = fmt::format("bracket{}_screw{}", k + 1, s + 1);
       const double tip = floor_z - 1.3 * d;
-      m.Add(screw, "screw", Bolt(d, z0 + t + g - tip, head_d, head_h, {x_fs, y, tip}, Vec3::UnitZ()));
+      m.Add(screw, "screw",
+            Bolt(d, z0 + t + g - tip, head_d, head_h, {x_fs, y, tip}, Vec3::UnitZ()));
       m.Before(id, screw, "the screw holds the bracket's foot down");
     }
     // Cover screw holes in the web.
@@ -546,7 +593,8 @@ Module Bracket(Ctx& x, int max_parts) {
     for (int s = 0; s < per_web; ++s) {
       const double y = per_web == 1 ? 0 : (s == 0 ? -0.25 : 0.25) * b;
       if (n_br == 2) {
-        cuts.push_back(cad::Cylinder({webs.back(), y, z0 + h - 1.6 * d}, Vec3::UnitZ(), 0.5 * d + c, 1.6 * d + 1));
+        cuts.push_back(cad::Cylinder({webs.back(), y, z0 + h - 1.6 * d}, Vec3::UnitZ(), 0.5 * d + c,
+                                     1.6 * d + 1));
       } else {
         const double zc = z0 + t + 0.5 * (h - t);
         cuts.push_back(cad::Cylinder({x_in + 1, y, zc}, -Vec3::UnitX(), 0.5 * d + c, 1.6 * d + 1));
@@ -556,7 +604,8 @@ Module Bracket(Ctx& x, int max_parts) {
     base_cuts.push_back(cad::Box({std::min(x_foot, x_in) - c, -0.5 * b - c, floor_z},
                                  {std::max(x_foot, x_in) + c, 0.5 * b + c, T_b + 1}));
   }
-  m.Add("base", "base", cad::Cut(cad::Box({x_lo - 8, -0.5 * W, 0}, {x_hi + 8, 0.5 * W, T_b}), base_cuts));
+  m.Add("base", "base",
+        cad::Cut(cad::Box({x_lo - 8, -0.5 * W, 0}, {x_hi + 8, 0.5 * W, T_b}), base_cuts));
   m.Param("base_length", x_hi - x_lo + 16);
   if (cover) {
     if (n_br == 2) {
@@ -576,7 +625,8 @@ Module Bracket(Ctx& x, int max_parts) {
       m.Add("cover", "cover", cad::PrismZ(p, zc, t_c));
       for (std::size_t s = 0; s < screws.size(); ++s) {
         const std::string id = fmt::format("cover_screw{}", s + 1);
-        m.Add(id, "screw", Bolt(d, zc + t_c + g - screws[s].z(), head_d, head_h, screws[s], Vec3::UnitZ()));
+        m.Add(id, "screw",
+              Bolt(d, zc + t_c + g - screws[s].z(), head_d, head_h, screws[s], Vec3::UnitZ()));
         m.Before("cover", id, "the screw holds the cover");
       }
     } else {
@@ -594,10 +644,12 @@ Module Bracket(Ctx& x, int max_parts) {
         p.circle_holes.push_back({Vec2(y, zc), 0.5 * d + c});
         tips.emplace_back(xf - 1.4 * d, y, zc);
       }
-      m.Add("cover", "cover", cad::Placed(cad::PrismZ(p, xf + g, t_c), Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY()));
+      m.Add("cover", "cover",
+            cad::Placed(cad::PrismZ(p, xf + g, t_c), Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY()));
       for (std::size_t s = 0; s < tips.size(); ++s) {
         const std::string id = fmt::format("cover_screw{}", s + 1);
-        m.Add(id, "screw", Bolt(d, xf + g + t_c + g - tips[s].x(), head_d, head_h, tips[s], Vec3::UnitX()));
+        m.Add(id, "screw",
+              Bolt(d, xf + g + t_c + g - tips[s].x(), head_d, head_h, tips[s], Vec3::UnitX()));
         m.Before("cover", id, "the screw holds the cover");
       }
     }
@@ -645,12 +697,14 @@ Module Box(Ctx& x, int max_parts) {
     return o;
   };
   std::vector<Vec2> latch_xy;
-  for (int k = 0; k < n_latch; ++k) latch_xy.emplace_back((k == 0 ? 1 : -1) * (0.5 * L + 0.5 * lug), 0);
+  for (int k = 0; k < n_latch; ++k)
+    latch_xy.emplace_back((k == 0 ? 1 : -1) * (0.5 * L + 0.5 * lug), 0);
 
   // Panels at evenly spaced x; grooves in the ±y walls.
   std::vector<double> panel_x;
   for (int k = 0; k < n_panels; ++k) panel_x.push_back(-0.5 * L + L * (k + 1) / (n_panels + 1));
-  std::vector<Solid> cuts = {cad::Box({-0.5 * L + t, -0.5 * W + t, t_f}, {0.5 * L - t, 0.5 * W - t, H + 1})};
+  std::vector<Solid> cuts = {
+      cad::Box({-0.5 * L + t, -0.5 * W + t, t_f}, {0.5 * L - t, 0.5 * W - t, H + 1})};
   for (double px : panel_x) {
     for (int s : {-1, 1}) {
       const double y_in = s * (0.5 * W - t);
@@ -676,7 +730,8 @@ Module Box(Ctx& x, int max_parts) {
   walls.push_back(0.5 * L - t);
   int items = 0;
   for (std::size_t k = 0; k + 1 < walls.size() && budget > 0; ++k) {
-    const double x0 = walls[k] + (k == 0 ? 0 : 0.5 * t_p) + 2, x1 = walls[k + 1] - (k + 2 == walls.size() ? 0 : 0.5 * t_p) - 2;
+    const double x0 = walls[k] + (k == 0 ? 0 : 0.5 * t_p) + 2,
+                 x1 = walls[k + 1] - (k + 2 == walls.size() ? 0 : 0.5 * t_p) - 2;
     // An open box with nothing in it yet gets an item: a blueprint has at least two parts.
     const bool needed = !lid && panel_x.empty() && items == 0;
     if (x1 - x0 < 12 || (!needed && !x.Chance(0.6))) continue;
@@ -685,7 +740,9 @@ Module Box(Ctx& x, int max_parts) {
     const std::string id = Id("item", items++);
     if (x.Chance(0.5)) {
       const double sx = x.U(0.4, 0.9) * (x1 - x0), sy = x.U(0.4, 0.9) * 2 * hy;
-      m.Add(id, "block", cad::Box({0.5 * (x0 + x1) - 0.5 * sx, -0.5 * sy, t_f + g}, {0.5 * (x0 + x1) + 0.5 * sx, 0.5 * sy, t_f + g + h_item}));
+      m.Add(id, "block",
+            cad::Box({0.5 * (x0 + x1) - 0.5 * sx, -0.5 * sy, t_f + g},
+                     {0.5 * (x0 + x1) + 0.5 * sx, 0.5 * sy, t_f + g + h_item}));
     } else {
       const double r = x.U(0.3, 0.45) * std::min(x1 - x0, 2 * hy);
       m.Add(id, "cylinder", Pin(r, h_item, {0.5 * (x0 + x1), 0, t_f + g}, Vec3::UnitZ()));
@@ -704,8 +761,12 @@ Module Box(Ctx& x, int max_parts) {
       const Vec2& l = latch_xy[k];
       // A drop latch: pin through the lid's lug into the box's, a knob on top.
       const double z0 = H - h_l + g, z_knob = z_l + t_l + g, knob_r = 1.8 * r_l, knob_h = x.U(4, 7);
-      const std::vector<Vec2> profile = {{0, 0}, {r_l, 0}, {r_l, z_knob - z0}, {knob_r, z_knob - z0},
-                                         {knob_r, z_knob - z0 + knob_h}, {0, z_knob - z0 + knob_h}};
+      const std::vector<Vec2> profile = {{0, 0},
+                                         {r_l, 0},
+                                         {r_l, z_knob - z0},
+                                         {knob_r, z_knob - z0},
+                                         {knob_r, z_knob - z0 + knob_h},
+                                         {0, z_knob - z0 + knob_h}};
       const std::string id = Id("latch", k);
       m.Add(id, "latch", cad::Placed(cad::Revolve(profile), {l.x(), l.y(), z0}, Vec3::UnitZ()));
       m.Before("lid", id, "the latch pins the lid to the box");
@@ -751,18 +812,24 @@ Module Slide(Ctx& x, int max_parts, bool mix_module) {
         cad::Box({x_closed, -0.5 * w_c, z_cf}, {0.5 * Lr + 1, 0.5 * w_c, Hr - lip}),
         cad::Box({x_closed, -0.5 * w_n, Hr - lip - 0.5}, {0.5 * Lr + 1, 0.5 * w_n, Hr + 1}),
         cad::Box({x_k, -0.5 * w_c - c, z_cf}, {x_k + k_w, 0.5 * w_c + c, Hr + 1})};
-    m.Add("rail", "rail", cad::Cut(cad::Box({-0.5 * Lr, -0.5 * Wr, 0}, {0.5 * Lr, 0.5 * Wr, Hr}), cuts));
+    m.Add("rail", "rail",
+          cad::Cut(cad::Box({-0.5 * Lr, -0.5 * Wr, 0}, {0.5 * Lr, 0.5 * Wr, Hr}), cuts));
     const double W_car = x.U(0.6, 1.0) * Wr, t_car = x.U(6, 12);
     for (int k = 0; k < n_s; ++k) {
       // T profile in (y, z), extruded along x.
       const double fy = 0.5 * w_c - c, ny = 0.5 * w_n - c, cy = 0.5 * W_car;
       const double z1 = z_cf + g, z2 = Hr - lip - g, z3 = Hr + g, z4 = Hr + g + t_car;
       Profile p;
-      p.outer = {{-fy, z1}, {fy, z1}, {fy, z2}, {ny, z2}, {ny, z3}, {cy, z3}, {cy, z4}, {-cy, z4}, {-cy, z3}, {-ny, z3}, {-ny, z2}, {-fy, z2}};
-      m.Add(Id("slider", k), "slider", cad::Placed(cad::PrismZ(p, starts[k], lengths[k]), Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY()));
-      if (k > 0) m.Before(Id("slider", k - 1), Id("slider", k), "the outer slider blocks the channel");
+      p.outer = {{-fy, z1}, {fy, z1},  {fy, z2},  {ny, z2},  {ny, z3},  {cy, z3},
+                 {cy, z4},  {-cy, z4}, {-cy, z3}, {-ny, z3}, {-ny, z2}, {-fy, z2}};
+      m.Add(Id("slider", k), "slider",
+            cad::Placed(cad::PrismZ(p, starts[k], lengths[k]), Vec3::Zero(), Vec3::UnitX(),
+                        Vec3::UnitY()));
+      if (k > 0)
+        m.Before(Id("slider", k - 1), Id("slider", k), "the outer slider blocks the channel");
     }
-    m.Add("key", "key", cad::Box({x_k + c, -0.5 * w_c, z_cf + g}, {x_k + k_w - c, 0.5 * w_c, Hr + x.U(5, 10)}));
+    m.Add("key", "key",
+          cad::Box({x_k + c, -0.5 * w_c, z_cf + g}, {x_k + k_w - c, 0.5 * w_c, Hr + x.U(5, 10)}));
     m.Before(Id("slider", n_s - 1), "key", "the key closes the channel");
     return m;
   }
@@ -786,7 +853,8 @@ Module Slide(Ctx& x, int max_parts, bool mix_module) {
   const double hy = 0.5 * Wi, oy = hy + t_w;
   Profile p;
   p.outer = {{-oy, 0}, {oy, 0}, {oy, Hf}, {hy, Hf}, {hy, t_f}, {-hy, t_f}, {-hy, Hf}, {-oy, Hf}};
-  const Solid frame = cad::Placed(cad::PrismZ(p, -0.5 * Lf, Lf), Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY());
+  const Solid frame =
+      cad::Placed(cad::PrismZ(p, -0.5 * Lf, Lf), Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY());
   std::vector<Solid> cuts;
   for (int k = 0; k < n_bars; ++k) {
     const double x0 = -0.5 * Lf + 5 + k * cell + k_l + g + l_b - s;  // vertical leg's -x side
@@ -795,14 +863,18 @@ Module Slide(Ctx& x, int max_parts, bool mix_module) {
     // The bar: a block between the walls, its pin (along y) at the end of the horizontal leg.
     const double pin_x = x0 + run + 0.5 * s, pin_z = z_b + 0.5 * s;
     const double h_b = std::min(x.U(10, 16), 2 * (pin_z - t_f - g));
-    const Solid block = cad::Box({pin_x - l_b + 0.5 * s, -hy + c, pin_z - 0.5 * h_b}, {pin_x + 0.5 * s, hy - c, pin_z + 0.5 * h_b});
+    const Solid block = cad::Box({pin_x - l_b + 0.5 * s, -hy + c, pin_z - 0.5 * h_b},
+                                 {pin_x + 0.5 * s, hy - c, pin_z + 0.5 * h_b});
     // A square tenon, not a round pin: a round one is a hinge, and the bar swings past the key.
-    const Solid pin = cad::Box({pin_x - 0.5 * s + c, -oy + g, pin_z - 0.5 * s + c}, {pin_x + 0.5 * s - c, oy - g, pin_z + 0.5 * s - c});
+    const Solid pin = cad::Box({pin_x - 0.5 * s + c, -oy + g, pin_z - 0.5 * s + c},
+                               {pin_x + 0.5 * s - c, oy - g, pin_z + 0.5 * s - c});
     const std::string bar = Id("bar", k), key = Id("key", k);
     m.Add(bar, "bar", cad::Fuse(block, {pin}));
     // The key stands behind the bar (towards -x) so that it cannot slide back to the leg.
     const double bx0 = pin_x - l_b + 0.5 * s;
-    m.Add(key, "key", cad::Box({bx0 - g - k_l, -hy + c, t_f + g}, {bx0 - g, hy - c, pin_z + 0.5 * h_b + x.U(2, 6)}));
+    m.Add(key, "key",
+          cad::Box({bx0 - g - k_l, -hy + c, t_f + g},
+                   {bx0 - g, hy - c, pin_z + 0.5 * h_b + x.U(2, 6)}));
     m.Before(bar, key, "the key stops the bar from sliding back to the slot's open leg");
   }
   m.Add("frame", "frame", cad::Cut(frame, cuts));
@@ -840,7 +912,8 @@ Module Gears(Ctx& x, int max_parts) {
     }
     bool ok = true;
     for (int i = 0; i < n_g; ++i) {
-      for (int j = i + 2; j < n_g; ++j) ok = ok && (centres[i] - centres[j]).norm() > ra[i] + ra[j] + 3;
+      for (int j = i + 2; j < n_g; ++j)
+        ok = ok && (centres[i] - centres[j]).norm() > ra[i] + ra[j] + 3;
     }
     if (ok) break;
   }
@@ -880,7 +953,8 @@ Module Gears(Ctx& x, int max_parts) {
   if (top) {
     double margin = 4;
     for (int attempt = 0;; ++attempt) {
-      plate = Eigen::AlignedBox2d(extent.min() - Vec2::Constant(margin), extent.max() + Vec2::Constant(margin));
+      plate = Eigen::AlignedBox2d(extent.min() - Vec2::Constant(margin),
+                                  extent.max() + Vec2::Constant(margin));
       posts = {plate.min() + Vec2::Constant(r_post + 3), plate.max() - Vec2::Constant(r_post + 3)};
       bool ok = true;
       for (const Vec2& p : posts) {
@@ -896,14 +970,23 @@ Module Gears(Ctx& x, int max_parts) {
   std::vector<Solid> base_cuts;
   for (int k = 0; k < n_g; ++k) {
     const Vec2& p = centres[k];
-    base_cuts.push_back(cad::Cylinder({p.x(), p.y(), T_b - hole}, Vec3::UnitZ(), r_s + c, hole + 1));
+    base_cuts.push_back(
+        cad::Cylinder({p.x(), p.y(), T_b - hole}, Vec3::UnitZ(), r_s + c, hole + 1));
     const double z_top = top ? z_tp + 0.6 * t_tp : z_g1 + x.U(2, 6);
     const double zt = T_b - hole + g, ch = 0.3;
-    const std::vector<Vec2> profile = {{0, 0}, {r_s - ch, 0}, {r_s, ch}, {r_s, T_b + g - zt}, {r_col, T_b + g - zt},
-                                       {r_col, z_g0 - g - zt}, {r_s, z_g0 - g - zt}, {r_s, z_top - zt}, {0, z_top - zt}};
+    const std::vector<Vec2> profile = {{0, 0},
+                                       {r_s - ch, 0},
+                                       {r_s, ch},
+                                       {r_s, T_b + g - zt},
+                                       {r_col, T_b + g - zt},
+                                       {r_col, z_g0 - g - zt},
+                                       {r_s, z_g0 - g - zt},
+                                       {r_s, z_top - zt},
+                                       {0, z_top - zt}};
     const std::string shaft = Id("shaft", k), gear = Id("gear", k);
     m.Add(shaft, "shaft", cad::Placed(cad::Revolve(profile), {p.x(), p.y(), zt}, Vec3::UnitZ()));
-    m.Add(gear, "gear", cad::Translated(Gear(mod, teeth[k], phase[k], r_s + c, width), {p.x(), p.y(), z_g0}));
+    m.Add(gear, "gear",
+          cad::Translated(Gear(mod, teeth[k], phase[k], r_s + c, width), {p.x(), p.y(), z_g0}));
     m.Before(shaft, gear, "the shaft's collar cannot pass the gear's bore");
     if (top) m.Before(gear, "top_plate", "the top plate holds the gear on its shaft");
     m.Param(fmt::format("teeth{}", k + 1), teeth[k]);
@@ -917,19 +1000,30 @@ Module Gears(Ctx& x, int max_parts) {
     m.Add("top_plate", "plate", cad::PrismZ(p, z_tp, t_tp));
     for (std::size_t k = 0; k < posts.size(); ++k) {
       const Vec2& q = posts[k];
-      base_cuts.push_back(cad::Cylinder({q.x(), q.y(), T_b - ph}, Vec3::UnitZ(), r_post + c, ph + 1));
+      base_cuts.push_back(
+          cad::Cylinder({q.x(), q.y(), T_b - ph}, Vec3::UnitZ(), r_post + c, ph + 1));
       const double z0 = T_b - ph + g, z1 = z_tp - g, sh = 1.6 * ds;
-      const std::vector<Vec2> profile = {{0, 0}, {r_post, 0}, {r_post, z1 - z0}, {0.5 * ds + c, z1 - z0},
-                                         {0.5 * ds + c, z1 - z0 - sh}, {0, z1 - z0 - sh}};
-      const std::string post = Id("post", static_cast<int>(k)), screw = Id("screw", static_cast<int>(k));
+      const std::vector<Vec2> profile = {{0, 0},
+                                         {r_post, 0},
+                                         {r_post, z1 - z0},
+                                         {0.5 * ds + c, z1 - z0},
+                                         {0.5 * ds + c, z1 - z0 - sh},
+                                         {0, z1 - z0 - sh}};
+      const std::string post = Id("post", static_cast<int>(k)),
+                        screw = Id("screw", static_cast<int>(k));
       m.Add(post, "post", cad::Placed(cad::Revolve(profile), {q.x(), q.y(), z0}, Vec3::UnitZ()));
       const double tip = z1 - 1.4 * ds;
-      m.Add(screw, "screw", Bolt(ds, z_tp + t_tp + g - tip, 1.6 * ds, 0.7 * ds, {q.x(), q.y(), tip}, Vec3::UnitZ()));
+      m.Add(
+          screw, "screw",
+          Bolt(ds, z_tp + t_tp + g - tip, 1.6 * ds, 0.7 * ds, {q.x(), q.y(), tip}, Vec3::UnitZ()));
       m.Before(post, "top_plate", "the top plate covers the post");
       m.Before("top_plate", screw, "the screw holds the top plate");
     }
   }
-  m.Add("base", "base", cad::Cut(cad::Box({base.min().x(), base.min().y(), 0}, {base.max().x(), base.max().y(), T_b}), base_cuts));
+  m.Add(
+      "base", "base",
+      cad::Cut(cad::Box({base.min().x(), base.min().y(), 0}, {base.max().x(), base.max().y(), T_b}),
+               base_cuts));
   return m;
 }
 
@@ -960,13 +1054,20 @@ const CadPart& BasePart(const Module& m) {
 Module BuildFamily(Family family, Rng& rng, int max_parts, bool mix_module) {
   Ctx x{rng};
   switch (family) {
-    case Family::kPlates: return Plates(x, max_parts);
-    case Family::kShaft: return Shaft(x, max_parts);
-    case Family::kBracket: return Bracket(x, max_parts);
-    case Family::kBox: return Box(x, max_parts);
-    case Family::kSlide: return Slide(x, max_parts, mix_module);
-    case Family::kGears: return Gears(x, max_parts);
-    case Family::kMix: return BuildMix(rng);
+    case Family::kPlates:
+      return Plates(x, max_parts);
+    case Family::kShaft:
+      return Shaft(x, max_parts);
+    case Family::kBracket:
+      return Bracket(x, max_parts);
+    case Family::kBox:
+      return Box(x, max_parts);
+    case Family::kSlide:
+      return Slide(x, max_parts, mix_module);
+    case Family::kGears:
+      return Gears(x, max_parts);
+    case Family::kMix:
+      return BuildMix(rng);
   }
   throw std::logic_error("unknown family");
 }
@@ -995,13 +1096,15 @@ Module BuildMix(Rng& rng) {
   const double z_seat = t - depth + pg;
   const double total = ba.sizes().x() + spacing + bb.sizes().x();
   const Vec3 off_a(-0.5 * total - ba.min().x(), -ba.center().y(), z_seat);
-  const Vec3 off_b(-0.5 * total + ba.sizes().x() + spacing - bb.min().x(), -bb.center().y(), z_seat);
+  const Vec3 off_b(-0.5 * total + ba.sizes().x() + spacing - bb.min().x(), -bb.center().y(),
+                   z_seat);
   const double half_y = 0.5 * std::max(ba.sizes().y(), bb.sizes().y()) + rim;
   std::vector<Solid> pockets;
   for (const auto& [mod, off] : {std::pair{&ma, off_a}, std::pair{&mb, off_b}}) {
     const Eigen::AlignedBox3d base = Bounds({BasePart(*mod)});
     const Vec3 lo = base.min() + off, hi = base.max() + off;
-    pockets.push_back(cad::Box({lo.x() - pc, lo.y() - pc, t - depth}, {hi.x() + pc, hi.y() + pc, t + 1}));
+    pockets.push_back(
+        cad::Box({lo.x() - pc, lo.y() - pc, t - depth}, {hi.x() + pc, hi.y() + pc, t + 1}));
   }
   Module m;
   m.variant = fmt::format("{}+{}", ToString(a), ToString(b));
@@ -1011,10 +1114,13 @@ Module BuildMix(Rng& rng) {
   m.Param("clearance", pc);
   m.Param("gap", pg);
   m.Add("pallet", "pallet",
-        cad::Cut(cad::Box({-0.5 * total - rim, -half_y, 0}, {0.5 * total + rim, half_y, t}), pockets));
-  for (const auto& [mod, off, prefix] : {std::tuple{&ma, off_a, "a_"}, std::tuple{&mb, off_b, "b_"}}) {
+        cad::Cut(cad::Box({-0.5 * total - rim, -half_y, 0}, {0.5 * total + rim, half_y, t}),
+                 pockets));
+  for (const auto& [mod, off, prefix] :
+       {std::tuple{&ma, off_a, "a_"}, std::tuple{&mb, off_b, "b_"}}) {
     for (const CadPart& p : mod->parts) m.Add(prefix + p.id, p.kind, cad::Translated(p.solid, off));
-    for (const Precedence& q : mod->precedence) m.Before(prefix + q.before, prefix + q.after, q.reason);
+    for (const Precedence& q : mod->precedence)
+      m.Before(prefix + q.before, prefix + q.after, q.reason);
     for (const auto& [k, v] : mod->parameters) m.Param(prefix + k, v);
     m.Before("pallet", prefix + BasePart(*mod).id, "the module's base sits in the pallet's pocket");
   }

@@ -1,18 +1,17 @@
 #include "assemble/generate/generator.h"
 
+#include <fmt/format.h>
+#include <tbb/parallel_for.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cstdio>
 #include <fstream>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
 #include <system_error>
-
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
-#include <tbb/parallel_for.h>
 
 #include "assemble/common/error.h"
 #include "assemble/common/interrupt.h"
@@ -47,13 +46,20 @@ std::uint64_t Fnv1a(const std::string& text) {
 
 const char* ToString(Family family) {
   switch (family) {
-    case Family::kPlates: return "plates";
-    case Family::kShaft: return "shaft";
-    case Family::kBracket: return "bracket";
-    case Family::kBox: return "box";
-    case Family::kSlide: return "slide";
-    case Family::kGears: return "gears";
-    case Family::kMix: return "mix";
+    case Family::kPlates:
+      return "plates";
+    case Family::kShaft:
+      return "shaft";
+    case Family::kBracket:
+      return "bracket";
+    case Family::kBox:
+      return "box";
+    case Family::kSlide:
+      return "slide";
+    case Family::kGears:
+      return "gears";
+    case Family::kMix:
+      return "mix";
   }
   return "unknown";
 }
@@ -93,8 +99,9 @@ Blueprint GenerateBlueprint(Family family, std::uint64_t seed, std::uint64_t ind
   Rng rng(SplitMix64(SplitMix64(seed) ^ SplitMix64(Fnv1a(ToString(family)) + index)));
   // The part budget spreads blueprints over 2..20 parts; each family keeps to its own minimum.
   const int max_parts = 2 + static_cast<int>(rng.UniformIndex(19));
-  const internal::Module module =
-      family == Family::kMix ? internal::BuildMix(rng) : internal::BuildFamily(family, rng, max_parts);
+  const internal::Module module = family == Family::kMix
+                                      ? internal::BuildMix(rng)
+                                      : internal::BuildFamily(family, rng, max_parts);
   Blueprint bp;
   bp.id = BlueprintId(family, seed, index);
   bp.family = family;
@@ -179,26 +186,32 @@ std::atomic<std::uint64_t> temporary_counter{0};
 
 void WriteBlueprint(const Blueprint& bp, const fs::path& folder) {
   const fs::path parent = folder.has_parent_path() ? folder.parent_path() : fs::path(".");
-  const fs::path temporary =
-      parent / fmt::format(".tmp-{}-{}-{}", folder.filename().string(), static_cast<long>(getpid()),
-                           temporary_counter++);
+  const fs::path temporary = parent / fmt::format(".tmp-{}-{}-{}", folder.filename().string(),
+                                                  static_cast<long>(getpid()), temporary_counter++);
   std::error_code ec;
   fs::create_directories(temporary, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create the folder: {}", temporary.string(), ec.message()));
+  if (ec)
+    throw InputError(
+        fmt::format("{}: cannot create the folder: {}", temporary.string(), ec.message()));
   try {
     for (const GeneratedPart& p : bp.parts) {
-      WriteFile(temporary / (p.id + ".obj"), MeshObj(p.mesh, fmt::format("{} part {} ({}), mm", bp.id, p.id, p.kind)));
+      WriteFile(temporary / (p.id + ".obj"),
+                MeshObj(p.mesh, fmt::format("{} part {} ({}), mm", bp.id, p.id, p.kind)));
     }
     WriteFile(temporary / "blueprint.json", BlueprintJson(bp));
     if (fs::exists(folder, ec)) {
       // Replace an older copy: move it aside first so the new one appears in one rename.
       const fs::path old = temporary.string() + "-old";
       fs::rename(folder, old, ec);
-      if (ec) throw InputError(fmt::format("{}: cannot replace the folder: {}", folder.string(), ec.message()));
+      if (ec)
+        throw InputError(
+            fmt::format("{}: cannot replace the folder: {}", folder.string(), ec.message()));
       fs::remove_all(old, ec);
     }
     fs::rename(temporary, folder, ec);
-    if (ec) throw InputError(fmt::format("{}: cannot move the blueprint into place: {}", folder.string(), ec.message()));
+    if (ec)
+      throw InputError(fmt::format("{}: cannot move the blueprint into place: {}", folder.string(),
+                                   ec.message()));
   } catch (...) {
     std::error_code ignored;
     fs::remove_all(temporary, ignored);
@@ -209,14 +222,17 @@ void WriteBlueprint(const Blueprint& bp, const fs::path& folder) {
 CorpusResult GenerateCorpus(const CorpusOptions& options) {
   const Stopwatch clock;
   FamilyOf(options.family, 0);  // validates the name
-  if (options.count <= 0) throw InputError(fmt::format("--count: must be positive, got {}", options.count));
+  if (options.count <= 0)
+    throw InputError(fmt::format("--count: must be positive, got {}", options.count));
   if (options.out.empty()) throw InputError("-o: an output folder is required");
   std::error_code ec;
   if (fs::exists(options.out, ec) && !fs::is_directory(options.out, ec)) {
     throw InputError(options.out.string() + ": exists and is not a folder");
   }
   fs::create_directories(options.out, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create the folder: {}", options.out.string(), ec.message()));
+  if (ec)
+    throw InputError(
+        fmt::format("{}: cannot create the folder: {}", options.out.string(), ec.message()));
   if (access(options.out.c_str(), W_OK | X_OK) != 0) {
     throw InputError(options.out.string() + ": the folder is not writable");
   }
@@ -232,7 +248,8 @@ CorpusResult GenerateCorpus(const CorpusOptions& options) {
   std::vector<std::uint64_t> todo;
   for (long long k = 0; k < options.count; ++k) {
     const auto index = static_cast<std::uint64_t>(k);
-    const fs::path folder = options.out / BlueprintId(FamilyOf(options.family, index), options.seed, index);
+    const fs::path folder =
+        options.out / BlueprintId(FamilyOf(options.family, index), options.seed, index);
     if (fs::exists(folder / "blueprint.json", ec)) {
       ++result.skipped;
     } else {

@@ -108,3 +108,8 @@ gtest_discover_tests(dataset_cli_test TEST_FILTER "DatasetCliTest.*" PROPERTIES 
   DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(dataset_cli_test TEST_FILTER "DatasetCliSlowTest.*" PROPERTIES LABELS slow
   DISCOVERY_TIMEOUT 60)
+assemble_add_test(generate_test SOURCES generate/generator_test.cc LABELS unit
+  DEPS assemble::generate assemble::io nlohmann_json::nlohmann_json TBB::tbb)
+add_dependencies(generate_test assemble)
+assemble_add_test(generate_planner_test SOURCES generate/generate_planner_test.cc LABELS slow
+  DEPS assemble::generate assemble::dataset assemble::io)

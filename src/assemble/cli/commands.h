@@ -23,5 +23,6 @@ Runner AddPlanCommand(CLI::App& app);
 Runner AddVerifyCommand(CLI::App& app);
 Runner AddContactsCommand(CLI::App& app);
 Runner AddDatasetCommand(CLI::App& app);
+Runner AddGenerateCommand(CLI::App& app);
 
 }  // namespace assemble::cli

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   add(cli::AddPlanCommand(app));
   add(cli::AddVerifyCommand(app));
   add(cli::AddDatasetCommand(app));
+  add(cli::AddGenerateCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -89,3 +89,5 @@ assemble_add_test(motion_test SOURCES motion/resting_test.cc motion/planner_test
 assemble_add_test(real_motion_test SOURCES motion/real_assemblies_motion_test.cc LABELS slow
   DEPS assemble::motion assemble::disassembly assemble::io)
 assemble_add_test(dataset_test SOURCES dataset/blueprint_test.cc LABELS unit DEPS assemble::dataset)
+# PAST (libtorch): model shapes and masking, k-NN, features, training, resume, evaluation.
+assemble_add_test(learn_test SOURCES learn/learn_test.cc LABELS "unit;torch" DEPS assemble::learn)

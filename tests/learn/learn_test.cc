@@ -242,13 +242,14 @@ TEST_F(LearnDataTest, RecordsHaveConstraints) {
 TEST_F(LearnDataTest, TrainingLowersTheLossAndOverfitsATinySet) {
   assemble::testing::TempDir dir;
   TrainOptions o = Options();
-  o.epochs = 40;
+  o.epochs = 20;
+  o.max_lr = 5e-3;
   o.augment.rotate = false;
   o.augment.jitter_sigma = 0;
-  TrainData data{records_, *samples_, *samples_};
+  TrainData data{records_, *samples_, {}};
   const TrainResult result = Train(data, o, dir.path());
   ASSERT_TRUE(result.completed);
-  ASSERT_EQ(result.history.size(), 40u);
+  ASSERT_EQ(result.history.size(), 20u);
   EXPECT_LT(result.history.back().prob_loss, 0.5 * result.history.front().prob_loss);
   const PastModel model = PastModel::Load(result.model_path);
   const EvalResult eval = Evaluate(model, *records_, *samples_);

@@ -1,7 +1,7 @@
 add_executable(assemble main.cc disassemble_command.cc inspect_command.cc plan_command.cc
-  verify_command.cc dataset_command.cc)
+  verify_command.cc dataset_command.cc learn_command.cc)
 target_link_libraries(assemble PRIVATE assemble::io assemble::disassembly assemble::contact
-  assemble::plan assemble::dataset CLI11::CLI11
+  assemble::plan assemble::dataset assemble::learn CLI11::CLI11
   assemble_build_flags)
 set_target_properties(assemble PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_compile_definitions(assemble PRIVATE ASSEMBLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

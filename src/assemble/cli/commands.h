@@ -22,5 +22,7 @@ Runner AddDisassembleCommand(CLI::App& app);
 Runner AddPlanCommand(CLI::App& app);
 Runner AddVerifyCommand(CLI::App& app);
 Runner AddDatasetCommand(CLI::App& app);
+Runner AddTrainCommand(CLI::App& app);
+Runner AddEvalCommand(CLI::App& app);
 
 }  // namespace assemble::cli

@@ -28,6 +28,8 @@ int main(int argc, char** argv) {
   add(cli::AddPlanCommand(app));
   add(cli::AddVerifyCommand(app));
   add(cli::AddDatasetCommand(app));
+  add(cli::AddTrainCommand(app));
+  add(cli::AddEvalCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -10,6 +10,7 @@
 #include "assemble/common/interrupt.h"
 #include "assemble/common/timer.h"
 #include "assemble/contact/gripper.h"
+#include "assemble/learn/past_sequencer.h"
 #include "assemble/plan/pipeline.h"
 #include "assemble/plan/viewer.h"
 
@@ -25,6 +26,14 @@ std::string DefaultAssembly() {
   return (std::filesystem::path(ASSEMBLE_SOURCE_DIR) / "examples/beam").string();
 }
 
+// The bundled PAST model: models/past-small.pt under the working directory, else under the
+// source tree this binary was built from.
+std::string DefaultPastModel() {
+  const std::filesystem::path local = "models/past-small.pt";
+  if (std::filesystem::exists(local)) return local.string();
+  return (std::filesystem::path(ASSEMBLE_SOURCE_DIR) / "models/past-small.pt").string();
+}
+
 }  // namespace
 
 Runner AddPlanCommand(CLI::App& app) {
@@ -38,6 +47,8 @@ Runner AddPlanCommand(CLI::App& app) {
     std::string gripper_path;
     bool snapshots = false;
     bool no_contact_check = false;
+    std::string sequencer = "physics";
+    std::string model;
     LoadArgs load;
   };
   auto args = std::make_shared<Args>();
@@ -64,6 +75,13 @@ Runner AddPlanCommand(CLI::App& app) {
                 "Also write OUTDIR/step_NN.png per step (headless Chromium)");
   cmd->add_flag("--no-contact-check", args->no_contact_check,
                 "Do not require a feasible contact for each removal while sequencing");
+  cmd->add_option("--sequencer", args->sequencer,
+                  "physics (default), past (the PAST network's order) or past-verified (PAST's "
+                  "most probable part that the removal oracle confirms, each step)")
+      ->check(CLI::IsMember({"physics", "past", "past-verified"}));
+  cmd->add_option("--model", args->model,
+                  "PAST model file for --sequencer past / past-verified (default: the bundled "
+                  "models/past-small.pt)");
   AddLoadOptions(cmd, &args->load);
   return [args]() {
     if (args->assembly.empty()) args->assembly = DefaultAssembly();
@@ -89,9 +107,29 @@ Runner AddPlanCommand(CLI::App& app) {
     disassembly::PlannerOptions planner;
     planner.time_limit_s = args->time_limit;
     planner.show_progress = true;
-    plan::PhysicsSequencer sequencer(disassembly::RemovalOptions{}, planner, options.contact,
-                                     !args->no_contact_check);
-    const plan::PipelineResult result = plan::RunPipeline(assembly, sequencer, options);
+    plan::PhysicsSequencer physics(disassembly::RemovalOptions{}, planner, options.contact,
+                                   !args->no_contact_check);
+    std::unique_ptr<learn::PastSequencer> past;
+    std::string sequencer_name = "physics";
+    if (args->sequencer != "physics") {
+      const std::string model_path = args->model.empty() ? DefaultPastModel() : args->model;
+      learn::PastSequencerOptions past_options;
+      past_options.mode = args->sequencer == "past" ? learn::PastMode::kNetwork
+                                                    : learn::PastMode::kVerified;
+      past_options.contact = options.contact;
+      past_options.contact_check = !args->no_contact_check;
+      past_options.time_limit_s = args->time_limit;
+      past_options.seed = args->seed;
+      past_options.model_name = model_path;
+      past = std::make_unique<learn::PastSequencer>(
+          std::make_shared<const learn::PastModel>(learn::PastModel::Load(model_path)),
+          past_options);
+      sequencer_name = args->sequencer + " " + model_path;
+      std::printf("sequencer  %s\n", sequencer_name.c_str());
+    }
+    plan::Sequencer& sequencer = past ? static_cast<plan::Sequencer&>(*past) : physics;
+    plan::PipelineResult result = plan::RunPipeline(assembly, sequencer, options);
+    result.plan.sequencer = sequencer_name;
     if (InterruptRequested()) {
       std::fprintf(stderr, "interrupted: nothing written\n");
       return kExitNoSolution;

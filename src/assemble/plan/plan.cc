@@ -143,6 +143,7 @@ std::string PlanToJson(const Plan& plan) {
                   {"motion", plan.times.motion_ms},
                   {"contact", plan.times.contact_ms},
                   {"total", plan.times.total_ms}}}};
+  if (!plan.sequencer.empty()) j["stats"]["sequencer"] = plan.sequencer;
   return j.dump(1) + "\n";
 }
 

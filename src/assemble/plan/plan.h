@@ -54,6 +54,9 @@ struct Plan {
   std::vector<std::size_t> sequence;         ///< assembly order
   std::vector<PlanStep> steps;               ///< one per part, in sequence order
   std::uint64_t seed = 1;
+  /// Which sequencer found the order ("physics", or "past MODEL" / "past-verified MODEL");
+  /// written as stats.sequencer when set.
+  std::string sequencer;
   PlanTimes times;
   double table_height = 0;  ///< along up
   /// The gripper the contacts were chosen for (written as "gripper", so that a checker can

@@ -59,3 +59,12 @@ if(ASSEMBLE_BUILD_TESTS)
   set_tests_properties(bench_geometry_smoke bench_load_smoke bench_disassembly_smoke
                        bench_contact_smoke PROPERTIES LABELS bench)
 endif()
+
+# bench_learn: PAST forward / backward ms per batch and CT for the small and paper configurations;
+# --train-demo trains and evaluates the small one on synthetic primitive assemblies. It uses the
+# learn module's internal torch header, so it finds Torch itself.
+find_package(Torch REQUIRED)
+add_executable(bench_learn bench_learn.cc)
+target_link_libraries(bench_learn PRIVATE assemble::learn assemble_bench_util ${TORCH_LIBRARIES}
+  assemble_build_flags)
+set_target_properties(bench_learn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

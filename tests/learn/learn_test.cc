@@ -158,6 +158,21 @@ TEST_F(TinyModelTest, ProbabilitiesFollowTheOrderOfTheParts) {
             1e-6);
 }
 
+TEST_F(TinyModelTest, EncodedSubsetsGiveTheSameAnswerAsPredict) {
+  const BlueprintRecord r = RandomRecord(5, 6);
+  const PastModel::Encoded encoded =
+      model_.Encode(MakeExample(r, Iota(5), {}, {}, model_.config(), nullptr));
+  const std::vector<std::uint32_t> subset = {4, 1, 2};
+  const PastExample ex = MakeExample(r, subset, {}, {}, model_.config(), nullptr);
+  const PastPrediction direct = model_.Predict({&ex})[0];
+  const PastPrediction cached = model_.PredictSubset(encoded, {4, 1, 2});
+  ASSERT_EQ(cached.probability.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(cached.probability[i], direct.probability[i], 1e-5);
+    EXPECT_LT((cached.pose[i] - direct.pose[i]).norm(), 1e-4);
+  }
+}
+
 TEST_F(TinyModelTest, SaveLoadRoundTrip) {
   assemble::testing::TempDir dir;
   model_.set_provenance("{\"command\":\"test\"}");

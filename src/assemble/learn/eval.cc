@@ -19,19 +19,23 @@ namespace assemble::learn {
 
 std::vector<std::uint32_t> GreedySequence(const PastModel& model,
                                           const dataset::BlueprintRecord& record) {
-  std::vector<std::uint32_t> remaining(record.num_parts);
-  for (std::uint32_t i = 0; i < record.num_parts; ++i) remaining[i] = i;
+  std::vector<std::uint32_t> all(record.num_parts);
+  for (std::uint32_t i = 0; i < record.num_parts; ++i) all[i] = i;
   std::vector<std::uint32_t> order;
+  if (all.empty()) return order;
+  // Encoders once (the clouds do not change), then the attention blocks per step.
+  const PastExample ex = MakeExample(record, all, {}, {}, model.config(), nullptr);
+  const PastModel::Encoded encoded = model.Encode(ex);
+  std::vector<std::size_t> remaining(all.begin(), all.end());
   while (!remaining.empty()) {
     if (remaining.size() == 1) {
-      order.push_back(remaining[0]);
+      order.push_back(static_cast<std::uint32_t>(remaining[0]));
       break;
     }
-    const PastExample ex = MakeExample(record, remaining, {}, {}, model.config(), nullptr);
-    const PastPrediction p = model.Predict({&ex})[0];
+    const PastPrediction p = model.PredictSubset(encoded, remaining);
     const std::size_t best = static_cast<std::size_t>(
         std::max_element(p.probability.begin(), p.probability.end()) - p.probability.begin());
-    order.push_back(remaining[best]);
+    order.push_back(static_cast<std::uint32_t>(remaining[best]));
     remaining.erase(remaining.begin() + static_cast<std::ptrdiff_t>(best));
   }
   return order;

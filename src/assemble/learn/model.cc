@@ -117,14 +117,21 @@ PastNetImpl::PastNetImpl(const PastConfig& c) : config(c) {
   }
 }
 
+std::pair<torch::Tensor, torch::Tensor> PastNetImpl::Encode(const Batch& batch) {
+  return {target_encoder(batch.target), part_encoder(batch.parts).amax(1)};
+}
+
 Output PastNetImpl::forward(const Batch& batch) {
   const int64_t b = batch.target.size(0), p = batch.num_parts, h = config.hidden;
-  torch::Tensor v = target_encoder(batch.target);                // [B, N_t, h]
-  const torch::Tensor pooled = part_encoder(batch.parts).amax(1);  // [R, h]
+  auto [v, pooled] = Encode(batch);  // [B, N_t, h], [R, h]
   torch::Tensor u = torch::index_copy(torch::zeros({b * p, h}, pooled.options()), 0,
                                       batch.part_index, pooled)
                         .view({b, p, h});
-  const torch::Tensor padding = batch.mask.logical_not();
+  return Attend(std::move(v), std::move(u), batch.mask.logical_not());
+}
+
+Output PastNetImpl::Attend(torch::Tensor v, torch::Tensor u, const torch::Tensor& padding) {
+  const int64_t h = config.hidden;
   for (int l = 0; l < config.layers; ++l) {
     v = self_v[l](v, v, torch::Tensor());
     u = self_u[l](u, u, padding);
@@ -358,6 +365,57 @@ std::vector<PastPrediction> PastModel::Predict(const std::vector<const PastExamp
     }
   }
   return predictions;
+}
+
+struct PastModel::Encoded::Data {
+  torch::Tensor v;       // [1, N_t, h]
+  torch::Tensor pooled;  // [P, h]
+};
+PastModel::Encoded::Encoded() = default;
+PastModel::Encoded::~Encoded() = default;
+PastModel::Encoded::Encoded(Encoded&&) noexcept = default;
+PastModel::Encoded& PastModel::Encoded::operator=(Encoded&&) noexcept = default;
+
+PastModel::Encoded PastModel::Encode(const PastExample& example) const {
+  torch::NoGradGuard no_grad;
+  internal::PastNet& net = const_cast<internal::PastNet&>(impl_->net);
+  net->eval();
+  auto [v, pooled] = net->Encode(internal::MakeBatch({&example}));
+  Encoded encoded;
+  encoded.data = std::make_unique<Encoded::Data>();
+  encoded.data->v = std::move(v);
+  encoded.data->pooled = std::move(pooled);
+  return encoded;
+}
+
+PastPrediction PastModel::PredictSubset(const Encoded& encoded,
+                                        const std::vector<std::size_t>& slots) const {
+  ASSEMBLE_THROW_UNLESS(encoded.data != nullptr && !slots.empty(), "PredictSubset: nothing to do");
+  torch::NoGradGuard no_grad;
+  internal::PastNet& net = const_cast<internal::PastNet&>(impl_->net);
+  net->eval();
+  std::vector<int64_t> index;
+  for (std::size_t s : slots) {
+    ASSEMBLE_THROW_UNLESS(static_cast<int64_t>(s) < encoded.data->pooled.size(0),
+                          "PredictSubset: slot {} out of range", s);
+    index.push_back(static_cast<int64_t>(s));
+  }
+  const torch::Tensor u =
+      encoded.data->pooled.index_select(0, torch::tensor(index, torch::kLong)).unsqueeze(0);
+  const internal::Output out = net->Attend(
+      encoded.data->v, u, torch::zeros({1, static_cast<int64_t>(slots.size())}, torch::kBool));
+  const torch::Tensor prob = torch::sigmoid(out.logits).contiguous();
+  PastPrediction p;
+  p.probability.assign(prob.data_ptr<float>(), prob.data_ptr<float>() + prob.numel());
+  if (out.pose.defined()) {
+    const torch::Tensor pose = out.pose.contiguous();
+    for (std::size_t s = 0; s < slots.size(); ++s) {
+      dataset::PoseVector v;
+      for (int c = 0; c < 6; ++c) v[c] = pose.data_ptr<float>()[s * 6 + c];
+      p.pose.push_back(v);
+    }
+  }
+  return p;
 }
 
 std::vector<std::int64_t> KnnIndices(const Eigen::MatrixXf& points, int k) {

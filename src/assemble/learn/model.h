@@ -52,6 +52,23 @@ class PastModel {
   /// numbers of parts (padded and masked inside); each must have at least one part.
   std::vector<PastPrediction> Predict(const std::vector<const PastExample*>& batch) const;
 
+  /// The encoders' output for one example (the target's per-point features and every part's
+  /// pooled feature), so that predictions for subsets of its parts skip the DGCNNs: a greedy
+  /// sequence encodes once and runs only the attention blocks and heads per step. Same answers
+  /// as Predict on the subset.
+  class Encoded {
+   public:
+    Encoded();
+    ~Encoded();
+    Encoded(Encoded&&) noexcept;
+    Encoded& operator=(Encoded&&) noexcept;
+    struct Data;
+    std::unique_ptr<Data> data;
+  };
+  Encoded Encode(const PastExample& example) const;
+  /// Prediction for the parts `slots` (indices into the encoded example's parts, in this order).
+  PastPrediction PredictSubset(const Encoded& encoded, const std::vector<std::size_t>& slots) const;
+
   struct Impl;
   Impl& impl() { return *impl_; }
   const Impl& impl() const { return *impl_; }

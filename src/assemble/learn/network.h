@@ -79,6 +79,10 @@ struct Output {
 struct PastNetImpl : torch::nn::Module {
   explicit PastNetImpl(const PastConfig& config);
   Output forward(const Batch& batch);
+  /// The encoders: v [B, N_t, h] and the pooled part features [R, h].
+  std::pair<torch::Tensor, torch::Tensor> Encode(const Batch& batch);
+  /// Attention blocks and heads on v [B, N_t, h] and u [B, P, h] with padding [B, P] (true = pad).
+  Output Attend(torch::Tensor v, torch::Tensor u, const torch::Tensor& padding);
   PastConfig config;
   Dgcnn target_encoder{nullptr}, part_encoder{nullptr};
   std::vector<AttentionBlock> self_v, self_u, cross_v, cross_u;

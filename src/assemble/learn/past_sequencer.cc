@@ -55,16 +55,26 @@ plan::SequenceResult PastSequencer::Sequence(const geometry::Assembly& assembly)
   }
   const Stopwatch total;
   const dataset::BlueprintRecord record = RecordForAssembly(assembly, model_->config(), options_.seed);
-  // Remaining parts of a partial assembly, ranked by the network (most probable first).
+  // The encoders once; then remaining parts of a partial assembly, ranked by the network (most
+  // probable first).
+  std::vector<std::uint32_t> all(n);
+  std::iota(all.begin(), all.end(), 0u);
+  const Stopwatch encode_clock;
+  const PastModel::Encoded encoded =
+      model_->Encode(MakeExample(record, all, {}, {}, model_->config(), nullptr));
+  stats_.network_ms += encode_clock.ElapsedMs();
   const auto ranked = [&](disassembly::PartSet assembled) {
     std::vector<std::uint32_t> remaining;
+    std::vector<std::size_t> slots;
     for (std::uint32_t i = 0; i < n; ++i) {
-      if (!((assembled >> i) & 1u)) remaining.push_back(i);
+      if (!((assembled >> i) & 1u)) {
+        remaining.push_back(i);
+        slots.push_back(i);
+      }
     }
     if (remaining.size() <= 1) return remaining;
     const Stopwatch clock;
-    const PastExample ex = MakeExample(record, remaining, {}, {}, model_->config(), nullptr);
-    const std::vector<float> p = model_->Predict({&ex})[0].probability;
+    const std::vector<float> p = model_->PredictSubset(encoded, slots).probability;
     stats_.network_ms += clock.ElapsedMs();
     ++stats_.network_calls;
     std::vector<std::size_t> idx(remaining.size());

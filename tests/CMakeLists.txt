@@ -93,3 +93,4 @@ assemble_add_test(dataset_reader_test SOURCES dataset/reader_test.cc LABELS unit
   DEPS assemble::dataset)
 # PAST (libtorch): model shapes and masking, k-NN, features, training, resume, evaluation.
 assemble_add_test(learn_test SOURCES learn/learn_test.cc LABELS "unit;torch" DEPS assemble::learn)
+add_dependencies(learn_test assemble)

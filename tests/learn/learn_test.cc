@@ -201,6 +201,21 @@ TEST(ModelFileTest, BadFilesAreInputErrors) {
   EXPECT_THROW(PastModel(bad, 1), InputError);
 }
 
+TEST(ModelFileTest, CliExitsTwoOnABadModelFile) {
+  assemble::testing::TempDir dir;
+  assemble::testing::WriteFile(dir / "junk.pt", "not a model");
+  const std::string binary = ASSEMBLE_BINARY;
+  for (const std::string& command :
+       {binary + " eval " + (dir / "junk.pt").string() + " " + dir.path().string(),
+        binary + " plan " + (assemble::testing::SourceDir() / "examples/beam").string() +
+            " --sequencer past --model " + (dir / "junk.pt").string() + " -o " +
+            (dir / "out").string()}) {
+    const assemble::testing::CommandResult r = assemble::testing::RunCommand(command);
+    EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.err;
+    EXPECT_NE(r.err.find("junk.pt: not a PAST model file"), std::string::npos) << r.err;
+  }
+}
+
 TEST(SeqAccTest, FeasibilityFollowsTheStateGraph) {
   // Three parts: 0 must go first; then 1 or 2; 2 cannot follow {0} ∪ {1} (say it blocks).
   BlueprintRecord r;

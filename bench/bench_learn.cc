@@ -7,7 +7,7 @@
 //                                     enumeration), the small configuration trained on 80 % of the
 //                                     blueprints and evaluated (Table I columns) on the rest
 //
-// Options: --assemblies N (demo corpus size, default 120), --epochs N (default 12),
+// Options: --small (time the small configuration only), --assemblies N (demo corpus size, default 120), --epochs N (default 12),
 // --max-samples N (per blueprint, default 24), --seed N.
 #include <cstdio>
 #include <cstdlib>
@@ -60,13 +60,14 @@ dataset::BlueprintRecord RandomRecord(Rng& rng, std::uint32_t parts, const learn
   return r;
 }
 
-void TimingTable() {
+void TimingTable(bool small_only) {
   std::printf("## PAST speed (%s, %d usable CPUs, libtorch threads %s)\n\n",
               bench::CpuModel().c_str(), bench::UsableCpus(),
               std::getenv("OMP_NUM_THREADS") ? std::getenv("OMP_NUM_THREADS") : "all");
   std::printf("| config | params | batch | parts/sample | forward ms | fwd+bwd+AdamW ms | CT 6 parts ms | CT 12 parts ms |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   for (const std::string name : {"small", "paper"}) {
+    if (small_only && name != "small") continue;
     const learn::PastConfig config = learn::ConfigByName(name);
     learn::PastModel model(config, 1);
     Rng rng(1);
@@ -232,16 +233,19 @@ int main(int argc, char** argv) {
     else if (arg == "--epochs" && has_value) epochs = std::atoi(argv[++i]);
     else if (arg == "--max-samples" && has_value) max_samples = std::atoi(argv[++i]);
     else if (arg == "--seed" && has_value) seed = std::strtoull(argv[++i], nullptr, 10);
-    else if (arg == "--no-timing") continue;
+    else if (arg == "--no-timing" || arg == "--small") continue;
     else {
-      std::fprintf(stderr, "usage: bench_learn [--no-timing] [--train-demo OUTDIR] [--assemblies N] "
+      std::fprintf(stderr, "usage: bench_learn [--no-timing] [--small] [--train-demo OUTDIR] [--assemblies N] "
                            "[--epochs N] [--max-samples N] [--seed N]\n");
       return 2;
     }
   }
-  bool timing = true;
-  for (int i = 1; i < argc; ++i) timing = timing && std::strcmp(argv[i], "--no-timing") != 0;
-  if (timing) TimingTable();
+  bool timing = true, small_only = false;
+  for (int i = 1; i < argc; ++i) {
+    timing = timing && std::strcmp(argv[i], "--no-timing") != 0;
+    small_only = small_only || std::strcmp(argv[i], "--small") == 0;
+  }
+  if (timing) TimingTable(small_only);
   if (!demo.empty()) return TrainDemo(demo, assemblies, epochs, max_samples, seed);
   return 0;
 }

@@ -195,7 +195,7 @@ plan::SequenceResult PastSequencer::Sequence(const geometry::Assembly& assembly)
       "{} of {} steps override the network's first choice, {} backtracks",
       options_.mode == PastMode::kVerified ? "verified" : "network only", options_.model_name,
       stats_.network_calls, stats_.network_ms, stats_.oracle_calls, stats_.oracle_refusals,
-      stats_.oracle_ms, stats_.overrides, out.solved ? n : 0, stats_.backtracks);
+      stats_.oracle_ms, stats_.overrides, n, stats_.backtracks);
   return out;
 }
 

@@ -91,6 +91,10 @@ assemble_add_test(real_motion_test SOURCES motion/real_assemblies_motion_test.cc
 assemble_add_test(dataset_test SOURCES dataset/blueprint_test.cc LABELS unit DEPS assemble::dataset)
 assemble_add_test(dataset_reader_test SOURCES dataset/reader_test.cc LABELS unit
   DEPS assemble::dataset)
-# PAST (libtorch): model shapes and masking, k-NN, features, training, resume, evaluation.
-assemble_add_test(learn_test SOURCES learn/learn_test.cc LABELS "unit;torch" DEPS assemble::learn)
+# PAST (libtorch): model shapes and masking, k-NN, features, training, resume, evaluation. One
+# OpenMP thread: on a loaded 2-core machine two spinning threads made these tests 30x slower.
+add_executable(learn_test learn/learn_test.cc)
+target_link_libraries(learn_test PRIVATE assemble::learn assemble_test_util GTest::gtest_main)
 add_dependencies(learn_test assemble)
+gtest_discover_tests(learn_test PROPERTIES LABELS "unit;torch" ENVIRONMENT "OMP_NUM_THREADS=1"
+  DISCOVERY_TIMEOUT 60)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <map>
 #include <numeric>
+#include <unordered_set>
 
 #include <Eigen/Geometry>
 #include <fmt/format.h>
@@ -90,10 +91,22 @@ plan::SequenceResult PastSequencer::Sequence(const geometry::Assembly& assembly)
   if (options_.mode == PastMode::kVerified && options_.contact_check) {
     exec = std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, options_.contact);
   }
+  // A failed removal of `part` that touched only `blockers` fails in every state holding them
+  // (the disassembly planner's failure cache, disassembly/planner.h).
+  std::vector<std::vector<disassembly::PartSet>> failed(n);
   const auto insert = [&](std::uint32_t part, disassembly::PartSet assembled) {
+    for (disassembly::PartSet blockers : failed[part]) {
+      if ((blockers & ~assembled) == 0) {
+        ++stats_.oracle_refusals;
+        return disassembly::Removal{};
+      }
+    }
     const Stopwatch clock;
     disassembly::Removal removal = oracle.TryRemove(part, assembled);
     ++stats_.oracle_calls;
+    if (!removal.feasible && !removal.cancelled && removal.blockers != 0) {
+      failed[part].push_back(removal.blockers & assembled);
+    }
     if (removal.feasible && exec && !exec->IsExecutable(part, assembled, removal)) {
       removal.feasible = false;
     }
@@ -142,6 +155,7 @@ plan::SequenceResult PastSequencer::Sequence(const geometry::Assembly& assembly)
       std::vector<Eigen::Isometry3d> path;  // of the part that led here
     };
     std::vector<Frame> stack;
+    std::unordered_set<disassembly::PartSet> dead_ends;  // partial assemblies that cannot be finished
     stack.push_back({0, ranked(0), 0, {}});
     std::string stop;
     while (!stack.empty() && stack.size() <= n) {
@@ -158,12 +172,14 @@ plan::SequenceResult PastSequencer::Sequence(const geometry::Assembly& assembly)
         break;
       }
       if (top.next >= top.candidates.size()) {
+        dead_ends.insert(top.assembled);
         stack.pop_back();
         ++stats_.backtracks;
         continue;
       }
       const std::uint32_t part = top.candidates[top.next++];
       const disassembly::PartSet assembled = top.assembled;
+      if (dead_ends.count(assembled | disassembly::Bit(part))) continue;
       std::vector<Eigen::Isometry3d> path;
       if (assembled != 0) {
         disassembly::Removal removal = insert(part, assembled);

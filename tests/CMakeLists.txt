@@ -113,3 +113,10 @@ assemble_add_test(generate_test SOURCES generate/generator_test.cc LABELS unit
 add_dependencies(generate_test assemble)
 assemble_add_test(generate_planner_test SOURCES generate/generate_planner_test.cc LABELS slow
   DEPS assemble::generate assemble::dataset assemble::io)
+# PAST (libtorch): model shapes and masking, k-NN, features, training, resume, evaluation. One
+# OpenMP thread: on a loaded 2-core machine two spinning threads made these tests 30x slower.
+add_executable(learn_test learn/learn_test.cc)
+target_link_libraries(learn_test PRIVATE assemble::learn assemble_test_util GTest::gtest_main)
+add_dependencies(learn_test assemble)
+gtest_discover_tests(learn_test PROPERTIES LABELS "unit;torch" ENVIRONMENT "OMP_NUM_THREADS=1"
+  DISCOVERY_TIMEOUT 60)

@@ -24,5 +24,7 @@ Runner AddVerifyCommand(CLI::App& app);
 Runner AddContactsCommand(CLI::App& app);
 Runner AddDatasetCommand(CLI::App& app);
 Runner AddGenerateCommand(CLI::App& app);
+Runner AddTrainCommand(CLI::App& app);
+Runner AddEvalCommand(CLI::App& app);
 
 }  // namespace assemble::cli

@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   add(cli::AddVerifyCommand(app));
   add(cli::AddDatasetCommand(app));
   add(cli::AddGenerateCommand(app));
+  add(cli::AddTrainCommand(app));
+  add(cli::AddEvalCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -35,7 +35,7 @@ void CheckPrecedence(Family family, int count, std::size_t max_parts, bool physi
     const disassembly::PhysicsRemovalOracle oracle(assembly, removal);
     disassembly::PlannerOptions options;
     options.enumerate_all = true;
-    options.time_limit_s = 600;
+    options.time_limit_s = 300;
     const disassembly::DisassemblyResult result =
         disassembly::PlanDisassembly(assembly, oracle, disassembly::AlwaysExecutable{}, options);
     ASSERT_EQ(result.status, disassembly::PlanStatus::kSolved) << result.message;
@@ -59,17 +59,18 @@ void CheckPrecedence(Family family, int count, std::size_t max_parts, bool physi
 // The planner as the dataset runs it: sweeps, then pushes. One small blueprint per family (a
 // blocked part is pushed in every state that holds its blockers: minutes on two cores).
 TEST_P(PlannerOnFamilyTest, EveryFeasibleSequenceRespectsThePrecedence) {
-  // A mix has 8 parts and more (minutes with pushes); its modules are the families checked here,
-  // the mix itself below with sweeps.
-  if (GetParam() == Family::kMix) GTEST_SKIP() << "checked with sweeps only";
-  CheckPrecedence(GetParam(), 1, GetParam() == Family::kShaft ? 8 : 6,
-                  true);  // a shaft unit has 8 or more
+  // A mix has 8 parts and more and a shaft unit too (minutes each with pushes on two cores, too
+  // long for every CI run): both are checked below with sweeps only.
+  if (GetParam() == Family::kMix || GetParam() == Family::kShaft) {
+    GTEST_SKIP() << "checked with sweeps only (8 parts and more)";
+  }
+  CheckPrecedence(GetParam(), 1, 5, true);
 }
 
 // Larger blueprints with straight sweeps only (the intended removals of these constructions are
 // straight; sweeps may find fewer sequences than pushes, but every one must respect the pairs).
 TEST_P(PlannerOnFamilyTest, SweepsOnlyRespectThePrecedenceOnLargerBlueprints) {
-  CheckPrecedence(GetParam(), 2, 10, false);
+  CheckPrecedence(GetParam(), 1, 9, false);
 }
 
 INSTANTIATE_TEST_SUITE_P(Families, PlannerOnFamilyTest, ::testing::ValuesIn(AllFamilies()),

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <optional>
 
 #include "assemble/geometry/sampling.h"
@@ -40,7 +41,7 @@ bool IsInside(const TriangleMesh& mesh, const MeshRayCaster& rays, const Eigen::
       Eigen::Vector3d(0.5773, 0.6021, 0.5519).normalized(),
       Eigen::Vector3d(-0.7071, 0.1183, 0.6970).normalized(),
       Eigen::Vector3d(0.2113, -0.8660, 0.4532).normalized()};
-  const double t_max = 4 * (mesh.Diagonal() + (p - mesh.Bounds().center()).norm());
+  const double t_max = std::numeric_limits<double>::infinity();
   int inside = 0;
   for (const Eigen::Vector3d& d : kDirections) {
     const std::optional<MeshRayCaster::Hit> hit = rays.Cast(p, d, 0, t_max);
@@ -70,10 +71,9 @@ double OneWay(const PenetrationBody& m, const Eigen::Isometry3d& X_WM, const Pen
     if (distance <= std::max(tolerance, deepest)) continue;
     const bool inside = f.rays ? IsInside(f.mesh->mesh(), *f.rays, p)
                                : WindingNumber(f.mesh->mesh(), p) >= 0.5;
-    if (inside) {
-      deepest = distance;
-      if (deepest > stop_above) break;
-    }
+    if (!inside) continue;
+    deepest = distance;
+    if (deepest > stop_above) break;
   }
   return deepest;
 }

@@ -3,10 +3,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+
+#include "assemble/geometry/mesh_clean.h"
 
 namespace assemble::testing {
 namespace fs = std::filesystem;
@@ -90,6 +93,28 @@ CommandResult RunCommand(const std::string& command) {
   result.out = ReadFile(dir / "out");
   result.err = ReadFile(dir / "err");
   return result;
+}
+
+std::string Assemble(const std::string& args) { return std::string(ASSEMBLE_BINARY) + " " + args; }
+
+void ExpectBadInput(const CommandResult& r, const std::string& what) {
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+}
+
+geometry::Assembly MakeWorldAssembly(
+    std::vector<std::pair<std::string, geometry::TriangleMesh>> meshes, const std::string& name) {
+  std::vector<geometry::Part> parts;
+  for (auto& [id, mesh] : meshes) {
+    geometry::Part part;
+    part.id = id;
+    part.mesh = geometry::CleanMesh(mesh, {}, &part.mesh_report);
+    parts.push_back(std::move(part));
+  }
+  return geometry::Assembly(name, std::move(parts), geometry::Units::kMillimeter,
+                            Eigen::Vector3d::UnitZ());
 }
 
 }  // namespace assemble::testing

@@ -5,6 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <utility>
+#include <vector>
+
+#include "assemble/geometry/assembly.h"
 #include "assemble/geometry/triangle_mesh.h"
 
 namespace assemble::testing {
@@ -41,6 +45,18 @@ struct CommandResult {
 };
 /// Runs `command` through /bin/sh, capturing stdout and stderr.
 CommandResult RunCommand(const std::string& command);
+
+/// The `assemble` binary under test followed by `args`, for RunCommand.
+std::string Assemble(const std::string& args);
+
+/// Expects exit 2 and exactly one line on stderr, starting with "error: " and containing `what`.
+void ExpectBadInput(const CommandResult& r, const std::string& what);
+
+/// An assembly named `name` whose parts are given in world coordinates (identity assembled
+/// poses, meshes cleaned), millimetres, up +z.
+geometry::Assembly MakeWorldAssembly(
+    std::vector<std::pair<std::string, geometry::TriangleMesh>> meshes,
+    const std::string& name = "test");
 
 }  // namespace assemble::testing
 

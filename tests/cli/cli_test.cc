@@ -11,18 +11,10 @@ namespace assemble {
 namespace {
 
 using testing::CommandResult;
+using testing::Assemble;
+using testing::ExpectBadInput;
 using testing::RunCommand;
 using testing::TempDir;
-
-std::string Assemble(const std::string& args) { return std::string(ASSEMBLE_BINARY) + " " + args; }
-
-// Exit 2 and exactly one line on stderr, starting with "error: " and containing `what`.
-void ExpectBadInput(const CommandResult& r, const std::string& what) {
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
-}
 
 TEST(CliTest, InspectTheBundledExample) {
   TempDir dir;

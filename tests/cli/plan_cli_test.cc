@@ -13,9 +13,9 @@ namespace assemble {
 namespace {
 
 using testing::CommandResult;
+using testing::Assemble;
+using testing::ExpectBadInput;
 using testing::RunCommand;
-
-std::string Assemble(const std::string& args) { return std::string(ASSEMBLE_BINARY) + " " + args; }
 
 // Plans `assembly` into `out`, then verifies it; returns the plan's JSON.
 nlohmann::json PlanAndVerify(const std::filesystem::path& assembly, const std::filesystem::path& out) {

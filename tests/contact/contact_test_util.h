@@ -1,5 +1,7 @@
 #pragma once
 
+#include "tests/test_util.h"
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <numbers>
@@ -39,15 +41,7 @@ inline geometry::TriangleMesh Sphere(double radius, int points = 600) {
 /// An assembly whose parts are given in world coordinates (identity assembled poses), up +z.
 inline geometry::Assembly MakeAssembly(
     std::vector<std::pair<std::string, geometry::TriangleMesh>> meshes) {
-  std::vector<geometry::Part> parts;
-  for (auto& [id, mesh] : meshes) {
-    geometry::Part part;
-    part.id = id;
-    part.mesh = geometry::CleanMesh(mesh, {}, &part.mesh_report);
-    parts.push_back(std::move(part));
-  }
-  return geometry::Assembly("test", std::move(parts), geometry::Units::kMillimeter,
-                            Eigen::Vector3d::UnitZ());
+  return assemble::testing::MakeWorldAssembly(std::move(meshes));
 }
 
 /// A straight motion from the identity to `offset` in `steps` equal steps.

@@ -6,6 +6,7 @@
 #include "assemble/disassembly/removal.h"
 #include "assemble/geometry/mesh_clean.h"
 #include "assemble/geometry/primitives.h"
+#include "tests/test_util.h"
 
 namespace assemble::dataset {
 namespace {
@@ -20,18 +21,6 @@ TriangleMesh Box(const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
   return Moved(geometry::MakeBox(max - min), 0.5 * (min + max));
 }
 
-geometry::Assembly MakeAssembly(std::vector<std::pair<std::string, TriangleMesh>> meshes) {
-  std::vector<geometry::Part> parts;
-  for (auto& [id, mesh] : meshes) {
-    geometry::Part part;
-    part.id = id;
-    part.mesh = geometry::CleanMesh(mesh, {}, &part.mesh_report);
-    parts.push_back(std::move(part));
-  }
-  return geometry::Assembly("test", std::move(parts), geometry::Units::kMillimeter,
-                            Eigen::Vector3d::UnitZ());
-}
-
 // A cup (plate with a blind hole, z -5..20), a peg in the hole sticking out above, and a free
 // block beside them, all on the table (z = -5). Part 0 cup, 1 peg, 2 block.
 geometry::Assembly CupPegBlock(bool with_block) {
@@ -40,7 +29,7 @@ geometry::Assembly CupPegBlock(bool with_block) {
   std::vector<std::pair<std::string, TriangleMesh>> meshes = {
       {"cup", cup}, {"peg", Moved(geometry::MakeCylinder(4.8, 25, 32), {0, 0, 12.5})}};
   if (with_block) meshes.push_back({"block", Box({50, -5, -5}, {60, 5, 5})});
-  return MakeAssembly(std::move(meshes));
+  return testing::MakeWorldAssembly(std::move(meshes));
 }
 
 disassembly::DisassemblyResult Enumerate(const geometry::Assembly& assembly) {

@@ -20,16 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 using namespace testing_corpus;
 using testing::CommandResult;
+using testing::Assemble;
+using testing::ExpectBadInput;
 using testing::RunCommand;
-
-std::string Assemble(const std::string& args) { return std::string(ASSEMBLE_BINARY) + " " + args; }
-
-void ExpectBadInput(const CommandResult& r, const std::string& what) {
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-  EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
-}
 
 TEST(DatasetCliTest, BadInputExitsTwoWithOneLine) {
   testing::TempDir dir;

@@ -12,6 +12,7 @@
 
 #include "assemble/geometry/collision.h"
 #include "assemble/geometry/primitives.h"
+#include "tests/test_util.h"
 #include "assemble/geometry/winding_number.h"
 
 namespace assemble::disassembly {
@@ -27,18 +28,6 @@ TriangleMesh Box(const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
 
 TriangleMesh Moved(TriangleMesh mesh, const Eigen::Vector3d& offset) {
   return mesh.Transformed(Eigen::Isometry3d(Eigen::Translation3d(offset)));
-}
-
-// An assembly whose parts are given in world coordinates (identity assembled poses), mm.
-Assembly MakeAssembly(std::vector<std::pair<std::string, TriangleMesh>> meshes) {
-  std::vector<geometry::Part> parts;
-  for (auto& [id, mesh] : meshes) {
-    geometry::Part part;
-    part.id = id;
-    part.mesh = geometry::CleanMesh(mesh, {}, &part.mesh_report);
-    parts.push_back(std::move(part));
-  }
-  return Assembly("test", std::move(parts), geometry::Units::kMillimeter, Eigen::Vector3d::UnitZ());
 }
 
 // A cup: a 40x40 plate with a hole of radius 5 over a floor, the hole's bottom at z = bottom.
@@ -201,7 +190,7 @@ class ScriptedOracle : public RemovalOracle {
 };
 
 Assembly ThreeBlocks() {
-  return MakeAssembly({{"a", Box({0, 0, 0}, {10, 10, 2})},
+  return testing::MakeWorldAssembly({{"a", Box({0, 0, 0}, {10, 10, 2})},
                        {"b", Box({0, 0, 2}, {10, 10, 4})},
                        {"c", Box({0, 0, 4}, {10, 10, 6})}});
 }
@@ -248,7 +237,7 @@ TEST(DisassemblyTest, ATimeLimitCancelsARunningPush) {
 }
 
 TEST(DisassemblyTest, StackedBlocksComeApartInAnyOrder) {
-  const Assembly assembly = MakeAssembly({{"bottom", Box({0, 0, 0}, {10, 10, 2})},
+  const Assembly assembly = testing::MakeWorldAssembly({{"bottom", Box({0, 0, 0}, {10, 10, 2})},
                                           {"middle", Box({0, 0, 2}, {10, 10, 4})},
                                           {"top", Box({0, 0, 4}, {10, 10, 6})}});
   const Planned planned = Plan(assembly, /*all=*/true);
@@ -260,7 +249,7 @@ TEST(DisassemblyTest, StackedBlocksComeApartInAnyOrder) {
 }
 
 TEST(DisassemblyTest, PegInBlindHoleLeavesUpwards) {
-  const Assembly assembly = MakeAssembly({{"cup", Cup(-10, 10)}, {"peg", Peg(-10, 10)}});
+  const Assembly assembly = testing::MakeWorldAssembly({{"cup", Cup(-10, 10)}, {"peg", Peg(-10, 10)}});
   const Planned planned = Plan(assembly, /*all=*/false);
   ASSERT_EQ(planned.result.status, PlanStatus::kSolved) << planned.result.message;
   ASSERT_EQ(planned.result.removals.size(), 1u);
@@ -272,7 +261,7 @@ TEST(DisassemblyTest, PegInBlindHoleLeavesUpwards) {
 }
 
 TEST(DisassemblyTest, StackedPegsInATallHoleLowerPegNeverFirst) {
-  const Assembly assembly = MakeAssembly(
+  const Assembly assembly = testing::MakeWorldAssembly(
       {{"cup", Cup(-20, 20)}, {"lower", Peg(-20, 0)}, {"upper", Peg(0, 20)}});
   // On the table the cup cannot drop away: the upper peg must go first, then the lower one.
   const Planned on_table = Plan(assembly, /*all=*/true);
@@ -299,7 +288,7 @@ TEST(DisassemblyTest, StackedPegsInATallHoleLowerPegNeverFirst) {
 }
 
 TEST(DisassemblyTest, PinLockedByACap) {
-  const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
+  const Assembly assembly = testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
                                           {"pin", Peg(-10, 10)},
                                           {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
   const Planned planned = Plan(assembly, /*all=*/true, /*physics=*/false, /*table=*/false);
@@ -321,7 +310,7 @@ TEST(DisassemblyTest, LinkedRingsHaveNoSequence) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translate(Eigen::Vector3d(8, 0, 0));
   X.rotate(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()));
-  const Assembly assembly = MakeAssembly({{"a", ring}, {"b", ring.Transformed(X)}});
+  const Assembly assembly = testing::MakeWorldAssembly({{"a", ring}, {"b", ring.Transformed(X)}});
   const Planned planned = Plan(assembly, /*all=*/true, /*physics=*/false);
   EXPECT_EQ(planned.result.status, PlanStatus::kNoSolution);
   EXPECT_EQ(planned.result.num_sequences, 0);
@@ -338,7 +327,7 @@ TEST(DisassemblyTest, LShapedSlotNeedsThePush) {
   channel.Append(Box({-5, -7, -5}, {16, -5.2, 7}));          // side walls
   channel.Append(Box({-5, 5.2, -5}, {16, 7, 7}));
   channel.Append(Box({-5, -5.2, 5.2}, {5.5, 5.2, 7}));       // the lip over the slider
-  const Assembly assembly = MakeAssembly({{"channel", channel}, {"slider", Box({-5, -5, -5}, {5, 5, 5})}});
+  const Assembly assembly = testing::MakeWorldAssembly({{"channel", channel}, {"slider", Box({-5, -5, -5}, {5, 5, 5})}});
   const Planned translations_only = Plan(assembly, /*all=*/false, /*physics=*/false);
   EXPECT_EQ(translations_only.result.status, PlanStatus::kNoSolution);
   const Planned planned = Plan(assembly, /*all=*/true, /*physics=*/true);
@@ -361,7 +350,7 @@ TEST(DisassemblyTest, TheTableBlocksRemovalsDownwards) {
   cover.Append(Box({-8, -10, 0}, {8, -8, 10}));
   cover.Append(Box({-8, 8, 0}, {8, 10, 10}));
   const Assembly assembly =
-      MakeAssembly({{"cover", cover}, {"block", Box({-7.9, -7.9, 0}, {7.9, 7.9, 9.9})}});
+      testing::MakeWorldAssembly({{"cover", cover}, {"block", Box({-7.9, -7.9, 0}, {7.9, 7.9, 9.9})}});
   const Planned on_table = Plan(assembly, /*all=*/true);
   ASSERT_EQ(on_table.result.status, PlanStatus::kSolved) << on_table.result.message;
   EXPECT_EQ(Names(assembly, State(on_table.result, assembly, {"cover", "block"}).feasible_next),
@@ -377,7 +366,7 @@ TEST(DisassemblyTest, TheTableBlocksRemovalsDownwards) {
 
 // Every removal the planner returns stays above the table.
 TEST(DisassemblyTest, RemovalsNeverGoBelowTheTable) {
-  const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
+  const Assembly assembly = testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
                                           {"pin", Peg(-10, 10)},
                                           {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
   const Planned planned = Plan(assembly, /*all=*/true);
@@ -399,7 +388,7 @@ TEST(DisassemblyTest, RemovalsNeverGoBelowTheTable) {
 }
 
 TEST(DisassemblyTest, SameAnswerForAnyThreadCountAndRepeatedRuns) {
-  const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
+  const Assembly assembly = testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
                                           {"pin", Peg(-10, 10)},
                                           {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
   const Planned a = [&] {
@@ -425,7 +414,7 @@ TEST(DisassemblyTest, ExecutabilityCheckRejectsRemovals) {
    private:
     std::size_t cap_;
   };
-  const Assembly assembly = MakeAssembly({{"base", Cup(-10, 10)},
+  const Assembly assembly = testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
                                           {"pin", Peg(-10, 10)},
                                           {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
   // Without a table, so that the base can drop away.

@@ -1,5 +1,7 @@
 #pragma once
 
+#include "tests/test_util.h"
+
 // Small assemblies from primitives, labelled by the real planner (enumeration), for the PAST tests.
 
 #include <string>
@@ -26,15 +28,7 @@ inline geometry::TriangleMesh Box(const Eigen::Vector3d& min, const Eigen::Vecto
 
 inline geometry::Assembly MakeAssembly(
     const std::string& name, std::vector<std::pair<std::string, geometry::TriangleMesh>> meshes) {
-  std::vector<geometry::Part> parts;
-  for (auto& [id, mesh] : meshes) {
-    geometry::Part part;
-    part.id = id;
-    part.mesh = geometry::CleanMesh(mesh, {}, &part.mesh_report);
-    parts.push_back(std::move(part));
-  }
-  return geometry::Assembly(name, std::move(parts), geometry::Units::kMillimeter,
-                            Eigen::Vector3d::UnitZ());
+  return assemble::testing::MakeWorldAssembly(std::move(meshes), name);
 }
 
 /// A cup (block with a blind hole) at x = `x` and its peg.

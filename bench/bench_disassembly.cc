@@ -53,18 +53,24 @@ int MeasureRow(const fs::path& folder, const std::string& directions, double tim
     planner.enumerate_all = true;
     // Enumeration on a fresh oracle-cache run (the planner's caches live per call).
     const DisassemblyResult all = PlanDisassembly(loaded.assembly, oracle, exec, planner);
+    // The same enumeration without the attempt memory (only whole questions cached), to show
+    // what remembering each failed sweep and push saves.
+    planner.remember_attempts = false;
+    const DisassemblyResult forgetful = PlanDisassembly(loaded.assembly, oracle, exec, planner);
+    planner.remember_attempts = true;
     const disassembly::PlannerStats& s = all.stats;
     const std::string sequences =
         all.status == PlanStatus::kSolved ? fmt::format("{:.0f}", all.num_sequences)
                                           : disassembly::ToString(all.status);
-    std::printf("| %s | %zu | %s | %.0f | %s | %.0f | %s | %.0f | %zu / %zu (%zu push) | %.0f | %s "
-                "| %zu | %zu / %zu | %zu | %zu | %.0f |\n",
+    std::printf("| %s | %zu | %s | %.0f | %s | %.0f | %s | %.0f | %zu / %zu (%zu push) | %.0f | "
+                "%.0f | %s | %zu | %zu / %zu | %zu | %zu / %zu | %zu | %.0f |\n",
                 Label(folder).c_str(), loaded.assembly.num_parts(), directions.c_str(), setup_ms,
                 disassembly::ToString(first.status), first.stats.time_ms,
                 disassembly::ToString(checked.status), checked.stats.time_ms,
                 checked.stats.exec_rejections, contact_calls, contact_check.pushes(), s.time_ms,
-                sequences.c_str(), s.states, s.oracle_calls, s.removal_queries,
-                s.cache_hits_success + s.cache_hits_failure, s.simulations, PeakRssMb());
+                forgetful.stats.time_ms, sequences.c_str(), s.states, s.oracle_calls,
+                s.removal_queries, s.cache_hits_success + s.cache_hits_failure, s.simulations,
+                s.simulations_skipped, forgetful.stats.simulations, PeakRssMb());
     return first.status == PlanStatus::kSolved ? 0 : 1;
   } catch (const std::exception& e) {
     std::printf("| %s | failed: %s |\n", Label(folder).c_str(), e.what());
@@ -97,14 +103,17 @@ int Main(int argc, char** argv) {
       "targets: every assembly solved; first sequence < 1 s median; full enumeration < 10 s for "
       "up to 9 parts. setup = load + SDFs, BVHs, samples and initial overlaps; first and all "
       "exclude setup. \"with contacts\": the first sequence again with the contact level as isExec "
-      "(a removal counts only if a grasp or a push can carry the part along it). time limit %.0f s "
-      "per plan.\n\n",
+      "(a removal counts only if a grasp or a push can carry the part along it). \"memory\": the "
+      "planner's AttemptMemory, each failed sweep and push remembered with the parts that stopped "
+      "it; \"without memory\" is the same enumeration with only whole questions cached (same "
+      "answers). time limit %.0f s per plan.\n\n",
       time_limit);
   std::printf(
       "| assembly | parts | directions | setup ms | first | first ms | first with contacts | "
-      "with contacts ms | removals rejected by contacts / checked | all ms | sequences | states "
-      "| oracle calls / queries | saved by cache | simulations | peak RSS MB |\n"
-      "|---|--:|---|--:|---|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+      "with contacts ms | removals rejected by contacts / checked | all ms | all ms without "
+      "memory | sequences | states | oracle calls / queries | saved by cache | simulations run / "
+      "skipped (memory) | simulations without memory | peak RSS MB |\n"
+      "|---|--:|---|--:|---|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
   int result = 0;
   for (const fs::path& folder : folders) {
     for (const char* directions : {"inertia", "world"}) {

@@ -125,7 +125,8 @@ struct Planned {
 
 // `table`: the assembly stands on a table (RemovalOptions::table). The known answers below that
 // let a part drop away downwards are for an assembly without one.
-Planned Plan(const Assembly& assembly, bool all, bool physics = false, bool table = true) {
+Planned Plan(const Assembly& assembly, bool all, bool physics = false, bool table = true,
+             bool remember_attempts = true) {
   RemovalOptions options;
   options.use_physics = physics;
   options.table = table;
@@ -134,6 +135,7 @@ Planned Plan(const Assembly& assembly, bool all, bool physics = false, bool tabl
   PlannerOptions planner;
   planner.enumerate_all = all;
   planner.time_limit_s = 120;
+  planner.remember_attempts = remember_attempts;
   planned.result = PlanDisassembly(assembly, *planned.oracle, AlwaysExecutable(), planner);
   return planned;
 }
@@ -427,6 +429,47 @@ TEST(DisassemblyTest, ExecutabilityCheckRejectsRemovals) {
   EXPECT_EQ(Names(assembly, State(result, assembly, {"base", "pin", "cap"}).feasible_next),
             (std::set<std::string>{"base"}));
   EXPECT_GT(result.stats.exec_rejections, 0u);
+}
+
+TEST(AttemptMemoryTest, AFailureHoldsInEveryStateWithItsBlockers) {
+  AttemptMemory memory(4);
+  EXPECT_FALSE(memory.KnownFailure(0, 3, 0b1110));
+  memory.RecordFailure(0, 3, 0b0110);
+  EXPECT_EQ(memory.KnownFailure(0, 3, 0b1110), PartSet{0b0110});
+  EXPECT_EQ(memory.KnownFailure(0, 3, 0b0110), PartSet{0b0110});
+  EXPECT_FALSE(memory.KnownFailure(0, 3, 0b1010));  // part 2 gone: run it again
+  EXPECT_FALSE(memory.KnownFailure(0, 2, 0b1110));  // another attempt
+  EXPECT_FALSE(memory.KnownFailure(1, 3, 0b1110));  // another part
+  memory.RecordFailure(0, 3, 0b0010);               // a smaller set replaces the larger
+  EXPECT_EQ(memory.KnownFailure(0, 3, 0b1010), PartSet{0b0010});
+  memory.RecordFailure(0, 3, 0);  // blocked by nothing but the table: everywhere
+  EXPECT_EQ(memory.KnownFailure(0, 3, 0b1000), PartSet{0});
+}
+
+TEST(DisassemblyTest, RememberedAttemptsGiveTheSameGraphWithFewerSimulations) {
+  // A pin locked by a cap in a cup on the table, and a block beside the cup: the cup and the pin
+  // fail pushes in many states, against different neighbours.
+  const Assembly assembly = testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
+                                                        {"pin", Peg(-10, 10)},
+                                                        {"cap", Box({-20, -20, 10}, {20, 20, 15})},
+                                                        {"side", Box({20.1, -20, -15}, {30, 20, 10})}});
+  const Planned with = Plan(assembly, /*all=*/true, /*physics=*/true);
+  const Planned without = Plan(assembly, /*all=*/true, /*physics=*/true, /*table=*/true,
+                               /*remember_attempts=*/false);
+  ASSERT_EQ(with.result.status, PlanStatus::kSolved) << with.result.message;
+  ASSERT_EQ(without.result.status, PlanStatus::kSolved) << without.result.message;
+  EXPECT_EQ(with.result.num_sequences, without.result.num_sequences);
+  ASSERT_EQ(with.result.states.size(), without.result.states.size());
+  for (std::size_t k = 0; k < with.result.states.size(); ++k) {
+    EXPECT_EQ(with.result.states[k].parts, without.result.states[k].parts);
+    EXPECT_EQ(with.result.states[k].removable, without.result.states[k].removable);
+    EXPECT_EQ(with.result.states[k].feasible_next, without.result.states[k].feasible_next);
+  }
+  EXPECT_EQ(with.result.sequence, without.result.sequence);
+  EXPECT_EQ(without.result.stats.simulations_skipped, 0u);
+  EXPECT_GT(with.result.stats.simulations_skipped, 0u);
+  EXPECT_LT(with.result.stats.simulations, without.result.stats.simulations);
+  ExpectPathsCollisionFree(assembly, *with.oracle, with.result);
 }
 
 }  // namespace

@@ -90,6 +90,8 @@ std::string DisassemblyToJson(const io::LoadedAssembly& loaded, const Disassembl
                 {"cache_hits_failure", st.cache_hits_failure},
                 {"translation_sweeps", st.translation_sweeps},
                 {"simulations", st.simulations},
+                {"sweeps_skipped", st.sweeps_skipped},
+                {"simulations_skipped", st.simulations_skipped},
                 {"exec_rejections", st.exec_rejections},
                 {"numerical_warnings", st.numerical_warnings}};
   return j.dump(1) + "\n";
@@ -219,6 +221,8 @@ Runner AddDisassembleCommand(CLI::App& app) {
                 st.removal_queries, st.oracle_calls, st.translation_sweeps, st.simulations,
                 st.cache_hits_success + st.cache_hits_failure, st.cache_hits_success,
                 st.cache_hits_failure);
+    std::printf("memory     %zu sweeps and %zu simulations not run: remembered failures\n",
+                st.sweeps_skipped, st.simulations_skipped);
     if (contact_check) {
       std::printf("contacts   %zu removals rejected by the contact check (mu %.3g; %zu grasps, %zu "
                   "pushes accepted)\n",

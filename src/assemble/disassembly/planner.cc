@@ -103,7 +103,8 @@ class Search {
         exec_(exec),
         options_(options),
         result_(result),
-        cache_(n_) {}
+        cache_(n_),
+        memory_(n_) {}
 
   // Answers "which parts of `states[s]` can go" for the parts `asked[s]` of each state, trying
   // no more than `effort` (kTranslation: sweeps only; kPhysics: pushes for parts whose sweeps
@@ -176,8 +177,9 @@ class Search {
           computed[k].cancelled = true;
           return;
         }
-        computed[k] =
-            oracle_.TryRemove(RemovalRequest{round[k].part, round[k].others, effort, cancelled});
+        computed[k] = oracle_.TryRemove(
+            RemovalRequest{round[k].part, round[k].others, effort, cancelled,
+                           options_.remember_attempts ? &memory_ : nullptr});
       });
       for (std::size_t k = 0; k < round.size(); ++k) {
         const Job& job = round[k];
@@ -185,6 +187,8 @@ class Search {
         ++result_->stats.oracle_calls;
         result_->stats.translation_sweeps += static_cast<std::size_t>(r.translation_sweeps);
         result_->stats.simulations += static_cast<std::size_t>(r.simulations);
+        result_->stats.sweeps_skipped += static_cast<std::size_t>(r.sweeps_skipped);
+        result_->stats.simulations_skipped += static_cast<std::size_t>(r.simulations_skipped);
         result_->stats.numerical_warnings += static_cast<std::size_t>(r.numerical_warnings);
         if (r.cancelled) continue;  // the limits stop the search below
         cache_.Store(job.part, job.others, effort, r, job.sweep_blockers);
@@ -381,6 +385,7 @@ class Search {
   PlannerOptions options_;
   DisassemblyResult* result_;
   RemovalCache cache_;
+  AttemptMemory memory_;
   Stopwatch clock_;
   std::unordered_set<PartSet> dead_;
   std::map<std::pair<PartSet, std::size_t>, Removal> first_removal_;

@@ -31,6 +31,10 @@ struct PlannerOptions {
   std::size_t max_states = 200000;
   /// Print a progress bar on a terminal.
   bool show_progress = false;
+  /// Remember each failed sweep and push with the parts it came near (AttemptMemory), so that
+  /// no attempt is run again in a state that still holds them. false: only whole questions are
+  /// cached (for measuring what the memory saves; the answers are the same).
+  bool remember_attempts = true;
 };
 
 enum class PlanStatus { kSolved, kNoSolution, kStateLimit, kTimeLimit, kInterrupted };
@@ -52,6 +56,8 @@ struct PlannerStats {
   std::size_t cache_hits_failure = 0;  ///< answered from a failure against a subset of obstacles
   std::size_t translation_sweeps = 0;
   std::size_t simulations = 0;
+  std::size_t sweeps_skipped = 0;       ///< sweeps not run: remembered failures
+  std::size_t simulations_skipped = 0;  ///< pushes not simulated: remembered failures
   std::size_t exec_rejections = 0;   ///< removals the executability check refused
   std::size_t numerical_warnings = 0;
   double time_ms = 0;
@@ -83,8 +89,10 @@ std::vector<std::vector<Eigen::Isometry3d>> RemovalPathsInAssemblyOrder(
 /// Assemble-Them-All): the state is the set of parts still present; a part may be removed when the
 /// oracle finds a motion and the executability check accepts it. Results are cached both ways: a
 /// part removable from a set is removable by the same path from every subset of it, and a part
-/// that failed while touching only parts B fails in every state that still contains B.
-/// Candidate removals of a state run in parallel (TBB); caches are read before and written after
+/// that failed while touching only parts B fails in every state that still contains B. The same
+/// rule holds for each sweep direction and each push on its own (AttemptMemory), which settles
+/// far more: a push that failed against one neighbour is not run again while that neighbour is
+/// there, whatever else was removed. Candidate removals of a state run in parallel (TBB); caches are read before and written after
 /// each batch in a fixed order, so the result is the same for any number of threads.
 DisassemblyResult PlanDisassembly(const geometry::Assembly& assembly, const RemovalOracle& oracle,
                                   const ExecutabilityCheck& exec, const PlannerOptions& options);

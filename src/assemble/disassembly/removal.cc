@@ -237,9 +237,31 @@ struct PhysicsRemovalOracle::Model {
       X.translation() += step * d;
       travelled += step;
     }
+    removal.blockers = others;  // never clear within the travel: blamed on everything present
     return removal;
   }
 };
+
+std::optional<PartSet> AttemptMemory::KnownFailure(std::size_t part, std::size_t attempt,
+                                                   PartSet others) const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  const auto& per_part = failures_.at(part);
+  if (attempt >= per_part.size()) return std::nullopt;
+  for (const PartSet b : per_part[attempt]) {
+    if (IsSubset(b, others)) return b;
+  }
+  return std::nullopt;
+}
+
+void AttemptMemory::RecordFailure(std::size_t part, std::size_t attempt, PartSet near) {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  auto& per_part = failures_.at(part);
+  if (attempt >= per_part.size()) per_part.resize(attempt + 1);
+  std::vector<PartSet>& sets = per_part[attempt];
+  if (std::any_of(sets.begin(), sets.end(), [&](PartSet b) { return IsSubset(b, near); })) return;
+  std::erase_if(sets, [&](PartSet b) { return IsSubset(near, b); });
+  sets.push_back(near);
+}
 
 PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const RemovalOptions& options)
     : model_(std::make_unique<Model>()) {
@@ -367,16 +389,26 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   ASSEMBLE_THROW_UNLESS(part < m.parts.size(), "TryRemove: part {} of {}", part, m.parts.size());
   const PartSet others = request.others & ~Bit(part) & FullSet(m.parts.size());
   Removal failure;
-  // 1. Straight translations, in order; the first that clears wins.
+  AttemptMemory* const memory = request.memory;
+  const std::size_t num_sweeps = m.parts[part].sweep_directions.size();
+  // 1. Straight translations, in order; the first that clears wins. A sweep stops at the first
+  //    part it would enter, so it fails again wherever that part is present.
   if (request.effort != RemovalEffort::kPhysics) {
-    for (const Eigen::Vector3d& d : m.parts[part].sweep_directions) {
-      Removal sweep = m.Sweep(part, others, d);
+    for (std::size_t k = 0; k < num_sweeps; ++k) {
+      if (const auto known = memory ? memory->KnownFailure(part, k, others) : std::nullopt) {
+        ++failure.sweeps_skipped;
+        failure.blockers |= *known;
+        continue;
+      }
+      Removal sweep = m.Sweep(part, others, m.parts[part].sweep_directions[k]);
       failure.translation_sweeps += sweep.translation_sweeps;
       failure.blockers |= sweep.blockers;
       if (sweep.feasible) {
         sweep.translation_sweeps = failure.translation_sweeps;
+        sweep.sweeps_skipped = failure.sweeps_skipped;
         return sweep;
       }
+      if (memory) memory->RecordFailure(part, k, sweep.blockers & others);
     }
   }
   if (!m.options.use_physics || request.effort == RemovalEffort::kTranslation) return failure;
@@ -436,8 +468,9 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
       }
     }
   }
+  const std::vector<std::size_t> static_parts = Members(others);
   std::vector<physics::StaticBody> statics;
-  for (std::size_t s : Members(others)) {
+  for (std::size_t s : static_parts) {
     physics::StaticBody body;
     body.geometry = &m.assembly->geometry(s);
     body.X_WS = m.assembly->part(s).X_WP;
@@ -455,17 +488,29 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   base.cancelled = request.cancelled;
   base.sample_cache = &m.sample_cache;
   // Pushes run in parallel batches of the machine's width, in a fixed order; the first success
-  // in that order wins, and later batches are not run.
+  // in that order wins, and later batches are not run. Pushes the memory knows to fail are left
+  // out; they could not have been the first success.
+  std::vector<std::size_t> to_run;
+  for (std::size_t k = 0; k < pushes.size(); ++k) {
+    if (const auto known = memory ? memory->KnownFailure(part, num_sweeps + k, others)
+                                  : std::nullopt) {
+      ++failure.simulations_skipped;
+      failure.blockers |= *known;
+    } else {
+      to_run.push_back(k);
+    }
+  }
   const std::size_t width =
       static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
-  for (std::size_t begin = 0; begin < pushes.size(); begin += width) {
-    const std::size_t end = std::min(pushes.size(), begin + width);
+  for (std::size_t begin = 0; begin < to_run.size(); begin += width) {
+    const std::size_t end = std::min(to_run.size(), begin + width);
     std::vector<physics::PushResult> results(end - begin);
     if (request.cancelled && request.cancelled()) {
       failure.cancelled = true;
       break;
     }
-    tbb::parallel_for(begin, end, [&](std::size_t k) {
+    tbb::parallel_for(begin, end, [&](std::size_t j) {
+      const std::size_t k = to_run[j];
       physics::PushOptions options = base;
       options.force_W = pushes[k].force;
       options.torque_W = pushes[k].torque;
@@ -474,9 +519,9 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
       // turn is the least headway that is still a screw and not a part spinning on an axle.
       if (!options.torque_W.isZero()) options.min_advance_per_turn = 0.2 * pitch;
       const Stopwatch clock;
-      results[k - begin] =
+      results[j - begin] =
           physics::SimulatePush(m.assembly->geometry(part), X_WP, statics, options);
-      const physics::PushResult& r = results[k - begin];
+      const physics::PushResult& r = results[j - begin];
       log::Debug(
           "push part {} with {} present, #{} (force {:.2f} {:.2f} {:.2f}{}): {} after {} "
           "steps, {:.1f} ms, {} lookups: {}",
@@ -484,8 +529,9 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
           pushes[k].torque.isZero() ? "" : ", screw", physics::ToString(r.status), r.steps,
           clock.ElapsedMs(), r.sdf_lookups, r.message);
     });
-    for (std::size_t k = begin; k < end; ++k) {
-      const physics::PushResult& r = results[k - begin];
+    for (std::size_t j = begin; j < end; ++j) {
+      const std::size_t k = to_run[j];
+      const physics::PushResult& r = results[j - begin];
       failure.simulations += 1;
       failure.numerical_warnings += r.numerical_warnings;
       if (r.status == physics::PushStatus::kCancelled) failure.cancelled = true;
@@ -500,16 +546,20 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
         removal.path_W = r.path_W;
         removal.translation_sweeps = failure.translation_sweeps;
         removal.simulations = failure.simulations;
+        removal.sweeps_skipped = failure.sweeps_skipped;
+        removal.simulations_skipped = failure.simulations_skipped;
         removal.numerical_warnings = failure.numerical_warnings;
         return removal;
       }
-      // Every part the failed push came near could have been what stopped it.
-      for (const Eigen::Isometry3d& X : r.path_W) {
-        const Eigen::AlignedBox3d box = TransformedBox(m.parts[part].bounds_P, X);
-        for (std::size_t s : Members(others)) {
-          if (!Separated(box, m.parts[s].bounds_W, m.clearance)) failure.blockers |= Bit(s);
-        }
-      }
+      // Every part the failed push came near could have been what stopped it: the simulator
+      // says which ones it ever looked at.
+      PartSet near = 0;
+      for (std::size_t b : r.statics_touched) near |= Bit(static_parts[b]);
+      failure.blockers |= near;
+      const bool settled = r.status == physics::PushStatus::kStuck ||
+                           r.status == physics::PushStatus::kStepLimit ||
+                           r.status == physics::PushStatus::kRemoved;  // removed below the table
+      if (memory && settled) memory->RecordFailure(part, num_sweeps + k, near);
     }
     if (failure.cancelled) break;
   }

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +29,9 @@ struct Removal {
   PartSet blockers = 0;
   int translation_sweeps = 0;  ///< work done (for statistics)
   int simulations = 0;
+  /// Attempts not run because RemovalRequest::memory knew they fail (for statistics).
+  int sweeps_skipped = 0;
+  int simulations_skipped = 0;
   int numerical_warnings = 0;
   /// The attempt was cut short by RemovalRequest::cancelled: the answer means nothing and must
   /// not be cached.
@@ -41,12 +46,39 @@ enum class RemovalEffort {
   kFull,         ///< sweeps, then pushes
 };
 
+/// Failed attempts remembered across removal questions. An attempt is one sweep direction or one
+/// push of a part, numbered in the oracle's fixed order. An attempt that failed with only the
+/// parts B near it fails the same way in every state that still holds B, so it need not be run
+/// again there: the rule "a part that failed while touching only B fails wherever B is present",
+/// applied to each attempt instead of to the whole question. Per attempt it reaches much further:
+/// the base part under five others fails its upward push against the top part alone and its
+/// sideways pushes against the side parts alone, so removing any one part leaves most of its
+/// pushes settled. Thread-safe; one memory serves one assembly and one oracle.
+class AttemptMemory {
+ public:
+  explicit AttemptMemory(std::size_t num_parts) : failures_(num_parts) {}
+  /// When attempt `attempt` of `part` is known to fail with `others` present: the recorded set
+  /// of parts (within `others`) that makes it fail. A caller that skips the attempt must count
+  /// these among the blockers of its own failure.
+  std::optional<PartSet> KnownFailure(std::size_t part, std::size_t attempt, PartSet others) const;
+  /// Records that the attempt failed with only the parts `near` (a subset of those present) able
+  /// to affect it. Keeps only minimal sets.
+  void RecordFailure(std::size_t part, std::size_t attempt, PartSet near);
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<std::vector<std::vector<PartSet>>> failures_;  // [part][attempt] -> blocker sets
+};
+
 struct RemovalRequest {
   std::size_t part = 0;
   PartSet others = 0;  ///< parts present besides `part` (the bit of `part` is ignored)
   RemovalEffort effort = RemovalEffort::kFull;
   /// Polled during long work (pushes); true gives up with Removal::cancelled. Empty: never.
   std::function<bool()> cancelled;
+  /// Where failed attempts are remembered and looked up (null: every attempt is run). Skipping a
+  /// known failure never changes the answer: the first attempt in order that succeeds still wins.
+  AttemptMemory* memory = nullptr;
 };
 
 /// Answers "can `part` leave when exactly the parts in `others` are still present at their

@@ -298,6 +298,7 @@ struct StaticState {
   Eigen::AlignedBox3d box_W;  // exact world bounds of its vertices
   double margin = 0;          // lookup error allowed for in culling (a fraction of a voxel)
   bool active = false;        // near the moving part; its pair states are live
+  bool touched = false;  // some sample went deeper than allowed at a pose tried (trials included)
   std::unique_ptr<geometry::SignedDistanceField::Query> query;
   std::shared_ptr<const SampleSet> samples;  // its contact samples (static frame), on activation
   std::vector<Vector3d> samples_W;
@@ -312,6 +313,7 @@ struct Evaluation {
   std::vector<StaticState*> deactivated;
   double max_excess = 0;  // deepest penetration beyond what is allowed
   double max_depth = 0;   // deepest raw penetration
+  int excess_count = 0;   // samples deeper than allowed
   int warnings = 0;
 };
 
@@ -379,9 +381,11 @@ class ContactModel {
       }
       if (!s.active) Activate(s);
       const std::size_t first_update = eval.updates.size();
+      const int excess_before = eval.excess_count;
       EvaluateMovingInStatic(s, X_WM, travel, forgive, &eval);
       EvaluateStaticInMoving(s, X_WM, X_MW, com_W, travel, forgive, &eval);
       if (forgive) ForgiveOverlap(&eval, first_update, overlap_threshold);
+      if (eval.excess_count > excess_before) s.touched = true;
     }
     return eval;
   }
@@ -457,6 +461,7 @@ class ContactModel {
     Queue(pair, index, travel, 0.0, radius, com_distance, baseline, eval);
     const double excess = depth - allowed - baseline;
     if (excess > 0) {
+      ++eval->excess_count;
       eval->max_excess = std::max(eval->max_excess, excess);
       const double g = q.gradient.norm();
       if (g > kMinGradient) {  // else deep inside, or on a ridge: no usable direction
@@ -946,6 +951,9 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
   auto finish = [&](PushStatus status, std::string message) {
     if (!current_recorded) result.path_W.push_back(X);
     result.sdf_lookups = model.lookups();
+    for (std::size_t b = 0; b < model.statics().size(); ++b) {
+      if (model.statics()[b].touched) result.statics_touched.push_back(b);
+    }
     result.status = status;
     result.message = std::move(message);
     return result;
@@ -1102,6 +1110,21 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
                       fmt::format("turning in place: the centre of mass moved {:.3g} in the last "
                                   "turn, less than {:.3g} (after {} steps)",
                                   advance, min_advance_per_turn, result.steps));
+      }
+      // A thread drives the part steadily along the push: over all the turns made, the net
+      // headway along the force must be at least half the least headway per turn. A part that
+      // tumbles about in a cage meets the per-turn test by wandering back and forth (the IKEA
+      // chair's seat under a screw torque: 24 turns, 40 000 steps, 0.004 from where it began).
+      if (force_norm > 0) {
+        const double turns = travel.rotation / (2 * M_PI);
+        const double headway = (X * com_M - com_start).dot(force_W) / force_norm;
+        if (headway < 0.5 * min_advance_per_turn * std::floor(turns)) {
+          return finish(PushStatus::kStuck,
+                        fmt::format("no screw headway: {:.3g} along the push after {:.0f} turns, "
+                                    "less than half of {:.3g} per turn (after {} steps)",
+                                    headway, std::floor(turns), min_advance_per_turn,
+                                    result.steps));
+        }
       }
       com_checkpoint = X * com_M;
       rotation_checkpoint = travel.rotation;

@@ -125,6 +125,11 @@ struct PushResult {
   double initial_penetration = 0;
   int numerical_warnings = 0;    ///< non-finite values met (inputs, lookups, wrenches, poses)
   std::int64_t sdf_lookups = 0;  ///< signed distance lookups made (for cost reports)
+  /// Indices (into `statics`) of the bodies that resisted the part at some pose tried (a sample
+  /// deeper than allowed, rejected trial steps included). No other body had any effect on the
+  /// motion: without them it is the same up to the end, so a push that failed fails again against
+  /// any set of bodies that holds these (the disassembly planner's AttemptMemory relies on it).
+  std::vector<std::size_t> statics_touched;
   std::string message;           ///< why it ended, in words
 };
 

@@ -29,10 +29,10 @@ SequenceResult PhysicsSequencer::Sequence(const geometry::Assembly& assembly) {
   result_ = disassembly::PlanDisassembly(assembly, oracle, exec, planner_);
   const disassembly::PlannerStats& st = result_.stats;
   out.summary = fmt::format(
-      "{} states, {} removal questions ({} answered by the cache), {} sweeps, {} simulations, {} "
-      "removals refused by the contact check",
+      "{} states, {} removal questions ({} answered by the cache), {} sweeps, {} simulations ({} "
+      "more skipped as remembered failures), {} removals refused by the contact check",
       st.states, st.removal_queries, st.cache_hits_success + st.cache_hits_failure,
-      st.translation_sweeps, st.simulations, st.exec_rejections);
+      st.translation_sweeps, st.simulations, st.simulations_skipped, st.exec_rejections);
   if (result_.status != disassembly::PlanStatus::kSolved) {
     out.message = fmt::format("{}{}{}", disassembly::ToString(result_.status),
                               result_.message.empty() ? "" : ": ", result_.message);

@@ -215,6 +215,35 @@ TEST(PushSimulatorTest, LSlotNeedsACombinedDirection) {
   }
 }
 
+TEST(PushSimulatorTest, ReportsTheBodiesThatResistedAndStopsAtAForbiddenPose) {
+  const Assembly assembly = LSlot();
+  WarmUp(assembly);
+  const std::size_t block_index = 3;
+  const geometry::PartGeometry& block = assembly.geometry(block_index);
+  const std::vector<StaticBody> statics = StaticsExcept(assembly, block_index);  // floor, lip, wall
+  const Isometry3d X_start = assembly.part(block_index).X_WP;
+  // +x: it slides in the gap between floor and lip (neither pushes back) and stops at the wall.
+  const PushResult along_x =
+      TimedPush("block +x", block, X_start, statics, MillimetreOptions(block, {1, 0, 0}));
+  ASSERT_EQ(along_x.status, PushStatus::kStuck) << along_x.message;
+  EXPECT_EQ(along_x.statics_touched, (std::vector<std::size_t>{2}));
+  // +z: the lip.
+  const PushResult along_z =
+      TimedPush("block +z", block, X_start, statics, MillimetreOptions(block, {0, 0, 1}));
+  ASSERT_EQ(along_z.status, PushStatus::kStuck) << along_z.message;
+  EXPECT_EQ(along_z.statics_touched, (std::vector<std::size_t>{1}));
+  // The same +x push with every pose past x = 8 forbidden ends there, before the wall.
+  PushOptions options = MillimetreOptions(block, {1, 0, 0});
+  options.forbidden = [](const Isometry3d& X) { return X.translation().x() > 8; };
+  const PushResult stopped = TimedPush("block +x, x > 8 forbidden", block, X_start, statics, options);
+  EXPECT_EQ(stopped.status, PushStatus::kForbidden) << stopped.message;
+  ASSERT_GE(stopped.path_W.size(), 2u);
+  EXPECT_GT(stopped.path_W.back().translation().x(), 8);
+  EXPECT_LT(stopped.path_W.back().translation().x(), 8.5);
+  EXPECT_TRUE(stopped.statics_touched.empty());
+  ExpectFinitePath(stopped);
+}
+
 // ---- numerical trouble, determinism, threads ----
 
 // A block on a floor that ends at x = 30.

@@ -487,6 +487,11 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   base.path_resolution = 0.01 * m.diagonal;
   base.cancelled = request.cancelled;
   base.sample_cache = &m.sample_cache;
+  // A push that takes the part below the table fails whatever it does next: stop it there (the
+  // base part's pushes into the table used to run until the part came out underneath).
+  if (m.has_table) {
+    base.forbidden = [&m, part](const Eigen::Isometry3d& X) { return m.BelowTable(part, X); };
+  }
   // Pushes run in parallel batches of the machine's width, in a fixed order; the first success
   // in that order wins, and later batches are not run. Pushes the memory knows to fail are left
   // out; they could not have been the first success.
@@ -558,6 +563,7 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
       failure.blockers |= near;
       const bool settled = r.status == physics::PushStatus::kStuck ||
                            r.status == physics::PushStatus::kStepLimit ||
+                           r.status == physics::PushStatus::kForbidden ||
                            r.status == physics::PushStatus::kRemoved;  // removed below the table
       if (memory && settled) memory->RecordFailure(part, num_sweeps + k, near);
     }

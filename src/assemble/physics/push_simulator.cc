@@ -31,6 +31,8 @@ const char* ToString(PushStatus status) {
       return "numerical failure";
     case PushStatus::kCancelled:
       return "cancelled";
+    case PushStatus::kForbidden:
+      return "forbidden";
   }
   return "unknown";
 }
@@ -1092,6 +1094,10 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
       }
     }
 
+    if (options.forbidden && options.forbidden(X)) {
+      return finish(PushStatus::kForbidden,
+                    fmt::format("reached a forbidden pose after {} steps", result.steps));
+    }
     if (removed(X)) {
       return finish(PushStatus::kRemoved,
                     fmt::format("removed after {} steps, centre of mass moved {:.4g}", result.steps,

@@ -91,6 +91,10 @@ struct PushOptions {
   /// and corners, then area-uniform points, up to this total (at least the 1024). Static parts
   /// are sampled at the same density (at least 1024 and at most 16 times this many points each).
   int surface_samples = 2048;
+  /// Called with every accepted pose X_WM; true ends the push as kForbidden there (for the
+  /// disassembly planner: the part reached below the table, which no removal may do, so there is
+  /// no point in pushing it on). Empty: every pose is allowed.
+  std::function<bool(const Eigen::Isometry3d& X_WM)> forbidden;
   /// Polled every few steps; when it returns true the push ends with kCancelled (a time limit or
   /// Ctrl-C of the caller). Empty: never cancelled.
   std::function<bool()> cancelled;
@@ -105,9 +109,10 @@ enum class PushStatus {
   kStepLimit,         ///< max_steps or max_travel reached while still moving
   kNumericalFailure,  ///< a non-finite input, wrench or pose; the path ends at the last good pose
   kCancelled,         ///< PushOptions::cancelled said stop; says nothing about the part
+  kForbidden,         ///< reached a pose PushOptions::forbidden refuses; the path ends there
 };
-const char* ToString(
-    PushStatus status);  ///< "removed", "stuck", "step limit", "numerical failure", "cancelled"
+const char* ToString(PushStatus status);  ///< "removed", "stuck", "step limit", "numerical
+                                          ///< failure", "cancelled", "forbidden"
 
 struct PushResult {
   PushStatus status = PushStatus::kNumericalFailure;

@@ -145,6 +145,27 @@ TEST(GeneratorTest, PartCountsSpreadFromTwoToAboutTwenty) {
     EXPECT_GE(GenerateBlueprint(Family::kBox, 3, k).parts.size(), 2u) << k;
 }
 
+TEST(GeneratorTest, APartBudgetCapsThePartCount) {
+  GenerateOptions small;
+  small.max_parts = 10;
+  std::size_t largest = 0;
+  for (Family f : AllFamilies()) {
+    for (std::uint64_t k = 0; k < 8; ++k) {
+      const std::size_t n = GenerateBlueprint(f, 1, k, small).parts.size();
+      EXPECT_GE(n, 2u);
+      EXPECT_LE(n, 11u) << ToString(f) << " " << k;  // a family may go one part over
+      largest = std::max(largest, n);
+    }
+  }
+  EXPECT_GE(largest, 8u);  // the budget is a cap, not a fixed size
+  // The default budget is the full one: the same blueprint as without options.
+  EXPECT_EQ(GenerateBlueprint(Family::kMix, 1, 3, GenerateOptions{}).parts.size(),
+            GenerateBlueprint(Family::kMix, 1, 3).parts.size());
+  GenerateOptions bad;
+  bad.max_parts = 1;
+  EXPECT_THROW(GenerateBlueprint(Family::kBox, 1, 0, bad), std::exception);
+}
+
 std::map<std::string, std::string> FolderBytes(const fs::path& root) {
   std::map<std::string, std::string> files;
   for (const auto& entry : fs::recursive_directory_iterator(root)) {
@@ -262,6 +283,9 @@ TEST(GeneratorTest, BadOptionsAreInputErrors) {
   options.count = -3;
   ASSEMBLE_EXPECT_THROWS_MESSAGE(GenerateCorpus(options), InputError, "--count: must be positive");
   options.count = 1;
+  options.generate.max_parts = 21;
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(GenerateCorpus(options), InputError, "--max-parts: must be 2 to 20");
+  options.generate.max_parts = 10;
   testing::WriteFile(dir / "file", "x");
   options.out = dir / "file";
   ASSEMBLE_EXPECT_THROWS_MESSAGE(GenerateCorpus(options), InputError, "is not a folder");
@@ -292,6 +316,7 @@ TEST(GenerateCliTest, WritesBlueprintsAndRefusesBadOptions) {
   testing::WriteFile(dir / "file", "x");
   for (const std::string& args : {std::string("--family nope --count 1 -o ") + (dir / "x").string(),
                                   std::string("--count 0 -o ") + (dir / "x").string(),
+                                  std::string("--count 1 --max-parts 1 -o ") + (dir / "x").string(),
                                   std::string("--count 1 -o ") + (dir / "file" / "x").string()}) {
     const testing::CommandResult bad = testing::RunCommand(bin + " generate " + args);
     EXPECT_EQ(bad.exit_code, 2) << args;

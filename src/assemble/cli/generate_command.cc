@@ -18,6 +18,7 @@ Runner AddGenerateCommand(CLI::App& app) {
     std::uint64_t seed = 1;
     std::string out;
     bool no_progress = false;
+    int max_parts = generate::kMaxBlueprintParts;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -31,6 +32,9 @@ Runner AddGenerateCommand(CLI::App& app) {
   cmd->add_option("--seed", args->seed,
                   "Seed: blueprint k depends only on (seed, family, k); default 1");
   cmd->add_option("-o,--out", args->out, "Output folder")->required();
+  cmd->add_option("--max-parts", args->max_parts,
+                  "Part budget: each blueprint draws its own from 2 to this (2-20; a mix has at "
+                  "least 7 parts; default 20)");
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");
   return [args]() {
     InstallInterruptHandler();
@@ -40,6 +44,7 @@ Runner AddGenerateCommand(CLI::App& app) {
     options.seed = args->seed;
     options.out = args->out;
     options.show_progress = !args->no_progress;
+    options.generate.max_parts = args->max_parts;
     const generate::CorpusResult r = generate::GenerateCorpus(options);
     std::printf("seed       %llu\n", static_cast<unsigned long long>(args->seed));
     std::printf("blueprints %zu written (%zu parts), %zu already there, in %.1f s -> %s\n",

@@ -1067,23 +1067,36 @@ Module BuildFamily(Family family, Rng& rng, int max_parts, bool mix_module) {
     case Family::kGears:
       return Gears(x, max_parts);
     case Family::kMix:
-      return BuildMix(rng);
+      return BuildMix(rng, max_parts);
   }
   throw std::logic_error("unknown family");
 }
 
-Module BuildMix(Rng& rng) {
+Module BuildMix(Rng& rng, int max_parts) {
   // Two different families side by side along x, each module's base part (the one resting on
   // z = 0) seated in its own pocket of a pallet, so that the pallet and the bases lock each other
   // as one base would.
   Ctx x{rng};
   const std::vector<Family>& all = AllFamilies();
-  const Family a = all[rng.UniformIndex(6)];
-  Family b = all[rng.UniformIndex(5)];
-  if (b == a) b = all[5];
   // No L-slot module in a mix: the planner's pushes did not solve one there (mix-s1-000001,
   // bracket + L-slot: no sequence), though the same bar alone comes out by a push.
-  const Module ma = BuildFamily(a, rng, x.I(3, 9), true), mb = BuildFamily(b, rng, x.I(3, 9), true);
+  // Each module gets at most 9 parts. Under a smaller part budget the modules' budgets shrink
+  // with it, and since a family may go over a small budget, a pair that still does not fit
+  // (with the pallet) is drawn again, up to 50 times; the smallest mixes have about 7 parts.
+  const int module_max = std::clamp((max_parts - 1) / 2, 3, 9);
+  const bool capped = max_parts < kMaxBlueprintParts;  // the full budget draws once, as always
+  Family a = Family::kPlates, b = Family::kPlates;
+  Module ma, mb;
+  for (int attempt = 0; attempt < 50; ++attempt) {
+    a = all[rng.UniformIndex(6)];
+    b = all[rng.UniformIndex(5)];
+    if (b == a) b = all[5];
+    ma = BuildFamily(a, rng, x.I(3, module_max), true);
+    mb = BuildFamily(b, rng, x.I(3, module_max), true);
+    if (!capped || 1 + ma.parts.size() + mb.parts.size() <= static_cast<std::size_t>(max_parts)) {
+      break;
+    }
+  }
   const double spacing = x.U(8, 20), t = x.U(10, 14), depth = x.U(2, 2.8), rim = x.U(8, 14);
   auto param = [](const Module& mod, const char* name) {
     for (const auto& [k, v] : mod.parameters) {

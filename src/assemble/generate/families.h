@@ -42,6 +42,6 @@ struct Module {
 /// `mix_module`: a module of a mix (no L-slot variant, see BuildMix).
 Module BuildFamily(Family family, Rng& rng, int max_parts, bool mix_module = false);
 /// Two modules of different families side by side, each seated in a pocket of a common pallet.
-Module BuildMix(Rng& rng);
+Module BuildMix(Rng& rng, int max_parts);
 
 }  // namespace assemble::generate::internal

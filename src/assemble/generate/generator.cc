@@ -97,10 +97,15 @@ std::string BlueprintId(Family family, std::uint64_t seed, std::uint64_t index) 
 Blueprint GenerateBlueprint(Family family, std::uint64_t seed, std::uint64_t index,
                             const GenerateOptions& options) {
   Rng rng(SplitMix64(SplitMix64(seed) ^ SplitMix64(Fnv1a(ToString(family)) + index)));
-  // The part budget spreads blueprints over 2..20 parts; each family keeps to its own minimum.
-  const int max_parts = 2 + static_cast<int>(rng.UniformIndex(19));
+  // The part budget spreads blueprints over 2..options.max_parts parts (2..20 by default); each
+  // family keeps to its own minimum.
+  ASSEMBLE_THROW_UNLESS(options.max_parts >= 2 && options.max_parts <= kMaxBlueprintParts,
+                        "max_parts must be 2 to {}, got {}", kMaxBlueprintParts,
+                        options.max_parts);
+  const int max_parts =
+      2 + static_cast<int>(rng.UniformIndex(static_cast<std::size_t>(options.max_parts - 1)));
   const internal::Module module = family == Family::kMix
-                                      ? internal::BuildMix(rng)
+                                      ? internal::BuildMix(rng, options.max_parts)
                                       : internal::BuildFamily(family, rng, max_parts);
   Blueprint bp;
   bp.id = BlueprintId(family, seed, index);
@@ -224,6 +229,10 @@ CorpusResult GenerateCorpus(const CorpusOptions& options) {
   FamilyOf(options.family, 0);  // validates the name
   if (options.count <= 0)
     throw InputError(fmt::format("--count: must be positive, got {}", options.count));
+  if (options.generate.max_parts < 2 || options.generate.max_parts > kMaxBlueprintParts) {
+    throw InputError(fmt::format("--max-parts: must be 2 to {}, got {}", kMaxBlueprintParts,
+                                 options.generate.max_parts));
+  }
   if (options.out.empty()) throw InputError("-o: an output folder is required");
   std::error_code ec;
   if (fs::exists(options.out, ec) && !fs::is_directory(options.out, ec)) {

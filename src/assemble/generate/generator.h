@@ -53,12 +53,19 @@ struct Blueprint {
   std::vector<Precedence> precedence;
 };
 
+/// The largest part budget (GenerateOptions::max_parts).
+inline constexpr int kMaxBlueprintParts = 20;
+
 struct GenerateOptions {
   /// Tessellation: largest distance between the mesh and the true surface (mm), and the largest
   /// angle between neighbouring facets (radians). Radial clearances are at least 6 times the
   /// linear deflection, so faceting never closes a clearance.
   double linear_deflection = 0.04;
   double angular_deflection = 0.3;
+  /// Part budget: each blueprint draws its own from 2 .. max_parts (2 .. kMaxBlueprintParts).
+  /// A family keeps to its own minimum (a mix has at least 7 parts) and may go a part or two
+  /// over its budget. The default gives the same blueprints as before the option existed.
+  int max_parts = kMaxBlueprintParts;
 };
 
 /// Blueprint `index` of `family` for a run seeded `seed`: depends on nothing else, so the same

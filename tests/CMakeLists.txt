@@ -71,7 +71,7 @@ add_dependencies(plan_cli_test assemble)
 gtest_discover_tests(plan_cli_test TEST_FILTER "PlanCliTest.*" PROPERTIES LABELS unit
   ENVIRONMENT "ASSEMBLE_PLAN_FIXTURE=${ASSEMBLE_PLAN_FIXTURE}" FIXTURES_SETUP plan_fixture
   DISCOVERY_TIMEOUT 60)
-gtest_discover_tests(plan_cli_test TEST_FILTER "Shared/RealPlanTest.*" PROPERTIES LABELS slow
+gtest_discover_tests(plan_cli_test TEST_FILTER "Shared/*RealPlanTest.*" PROPERTIES LABELS slow
   DISCOVERY_TIMEOUT 60)
 find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE)

@@ -108,5 +108,33 @@ INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
                            return name;
                          });
 
+// Shared assemblies whose plans are still incomplete (steps without a contact): `plan` exits 1,
+// but what it wrote must still pass verify, whose path check does not depend on the contacts
+// (the IKEA box once had a panel's sweep cut 0.0028 into its neighbour at a corner).
+class IncompleteRealPlanTest : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(IncompleteRealPlanTest, WhatIsPlannedStillVerifies) {
+  const std::filesystem::path folder = std::filesystem::path(ASSEMBLE_ASSEMBLIES_DIR) / GetParam();
+  if (!std::filesystem::exists(folder)) {
+    GTEST_SKIP() << folder << " not found (set -DASSEMBLE_ASSEMBLIES_DIR)";
+  }
+  const testing::TempDir dir;
+  const CommandResult plan =
+      RunCommand(Assemble("plan " + folder.string() + " -o " + dir.path().string()));
+  ASSERT_TRUE(plan.exit_code == 0 || plan.exit_code == 1) << plan.out << plan.err;
+  const CommandResult verify =
+      RunCommand(Assemble("verify " + (dir.path() / "plan.json").string()));
+  EXPECT_NE(verify.out.find(" 0 violations"), std::string::npos) << verify.out << verify.err;
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, IncompleteRealPlanTest,
+                         ::testing::Values("ikea_furniture/box_ivar_0666",
+                                           "ikea_furniture/chair_agne_0010"),
+                         [](const auto& param_info) {
+                           std::string name = param_info.param;
+                           for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           return name;
+                         });
+
 }  // namespace
 }  // namespace assemble

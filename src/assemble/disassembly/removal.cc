@@ -14,6 +14,7 @@
 #include "assemble/common/timer.h"
 #include "assemble/geometry/collision.h"
 #include "assemble/geometry/convex_hull.h"
+#include "assemble/geometry/mesh_penetration.h"
 #include "assemble/geometry/penetration.h"
 #include "assemble/geometry/sampling.h"
 #include "assemble/physics/push_simulator.h"
@@ -284,6 +285,12 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
                                                 /*seed=*/i + 1)
                      .points;
     for (const Eigen::Vector3d& p : g.samples().points) pd.samples.push_back(p);
+    // And the mesh's vertices (at most 2048, evenly by index): corners are where a sweep that
+    // slides along a face first cuts into a neighbour, and the area samples missed one on
+    // the IKEA box (a panel corner 0.0028 deep in the next panel, beyond what verify allows).
+    for (const Eigen::Vector3d& v : geometry::PenetrationProbes(part.mesh, 0)) {
+      pd.samples.push_back(v);
+    }
     pd.bounds_P = part.mesh.Bounds();
     pd.bounds_W = TransformedBox(pd.bounds_P, part.X_WP);
     pd.tolerance = std::max(m.tolerance, 0.5 * g.sdf().voxel_size());

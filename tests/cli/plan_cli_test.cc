@@ -85,6 +85,13 @@ TEST(PlanCliTest, BadInputIsOneLineAndExitTwo) {
   }
 }
 
+// "fabrica/beam" -> "fabrica_beam": a test name for an assembly folder.
+std::string FolderTestName(const ::testing::TestParamInfo<std::string>& info) {
+  std::string name = info.param;
+  for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+  return name;
+}
+
 // Shared assemblies: a complete plan that verifies (slow: a minute in all).
 class RealPlanTest : public ::testing::TestWithParam<std::string> {};
 
@@ -102,11 +109,7 @@ INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
                          // benchmark bench_plan and the issue notes).
                          ::testing::Values("factory/round_peg_16mm_loose", "industreal/gears_4part",
                                            "fabrica/plumbers_block"),
-                         [](const auto& param_info) {
-                           std::string name = param_info.param;
-                           for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-                           return name;
-                         });
+                         FolderTestName);
 
 // Shared assemblies whose plans are still incomplete (steps without a contact): `plan` exits 1,
 // but what it wrote must still pass verify, whose path check does not depend on the contacts
@@ -130,11 +133,7 @@ TEST_P(IncompleteRealPlanTest, WhatIsPlannedStillVerifies) {
 INSTANTIATE_TEST_SUITE_P(Shared, IncompleteRealPlanTest,
                          ::testing::Values("ikea_furniture/box_ivar_0666",
                                            "ikea_furniture/chair_agne_0010"),
-                         [](const auto& param_info) {
-                           std::string name = param_info.param;
-                           for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-                           return name;
-                         });
+                         FolderTestName);
 
 }  // namespace
 }  // namespace assemble

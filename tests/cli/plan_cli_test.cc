@@ -61,6 +61,21 @@ TEST(PlanCliTest, VerifyReportsAViolationWithItsStepAndExitsOne) {
   EXPECT_NE(verify.out.find("assembled pose"), std::string::npos) << verify.out;
 }
 
+TEST(PlanCliTest, TheGripperFilesFrictionStandsUnlessMuIsGiven) {
+  const testing::TempDir dir;
+  std::ofstream(dir / "g.json") << R"({"mu": 0.55})";
+  const std::string beam = (testing::SourceDir() / "examples" / "beam").string();
+  auto planned_mu = [&](const std::string& extra, const std::string& name) {
+    const CommandResult r = RunCommand(Assemble("plan " + beam + " -o " + (dir / name).string() +
+                                                " --gripper " + (dir / "g.json").string() + extra));
+    EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+    std::ifstream in(dir / name / "plan.json");
+    return nlohmann::json::parse(in)["gripper"]["mu"].get<double>();
+  };
+  EXPECT_DOUBLE_EQ(planned_mu("", "file"), 0.55);
+  EXPECT_DOUBLE_EQ(planned_mu(" --mu 0.4", "flag"), 0.4);
+}
+
 TEST(PlanCliTest, BadInputIsOneLineAndExitTwo) {
   const testing::TempDir dir;
   const CommandResult missing = RunCommand(Assemble("plan " + (dir / "nothing").string()));

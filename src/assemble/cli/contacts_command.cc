@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "assemble/cli/commands.h"
+#include "assemble/cli/contact_options.h"
 #include "assemble/cli/contact_json.h"
 #include "assemble/cli/load_options.h"
 #include "assemble/common/interrupt.h"
@@ -50,8 +51,7 @@ Runner AddContactsCommand(CLI::App& app) {
     std::string json_path;
     std::uint64_t seed = 1;
     double time_limit = 120;
-    double mu = 0.2;
-    std::string gripper_path;
+    ContactArgs contact;
     LoadArgs load;
   };
   auto args = std::make_shared<Args>();
@@ -70,13 +70,9 @@ Runner AddContactsCommand(CLI::App& app) {
   cmd->add_option("--time-limit", args->time_limit,
                   "Seconds for finding the removal motion before giving up (default 120)")
       ->check(CLI::PositiveNumber);
-  CLI::Option* mu_option =
-      cmd->add_option("--mu", args->mu, "Friction coefficient (default 0.2)")
-          ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--gripper", args->gripper_path,
-                  "Gripper description (JSON, fields in docs/formats.md)");
+  AddContactOptions(cmd, &args->contact);
   AddLoadOptions(cmd, &args->load);
-  return [args, mu_option]() {
+  return [args]() {
     const io::LoadedAssembly loaded = io::LoadAssembly(args->assembly, ToLoadOptions(args->load));
     const geometry::Assembly& assembly = loaded.assembly;
     const std::optional<std::size_t> part = assembly.FindPart(args->part);
@@ -92,10 +88,7 @@ Runner AddContactsCommand(CLI::App& app) {
     InstallInterruptHandler();
     std::printf("seed       %llu\n", static_cast<unsigned long long>(args->seed));
     std::fflush(stdout);
-    contact::ContactOptions contact_options;
-    contact_options.seed = args->seed;
-    if (!args->gripper_path.empty()) contact_options.gripper = contact::LoadGripperFile(args->gripper_path);
-    if (mu_option->count() > 0) contact_options.gripper.mu = args->mu;
+    const contact::ContactOptions contact_options = ToContactOptions(args->contact, args->seed);
     const disassembly::ContactExecutabilityCheck check(assembly, contact_options);
 
     // The part's removal motion: from the first feasible sequence with the contact level as isExec

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "assemble/cli/commands.h"
+#include "assemble/cli/contact_options.h"
 #include "assemble/cli/contact_json.h"
 #include "assemble/cli/load_options.h"
 #include "assemble/common/interrupt.h"
@@ -108,8 +109,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
     double time_limit = 120;
     std::size_t max_states = 200000;
     bool contacts = false;
-    double mu = 0.2;
-    std::string gripper_path;
+    ContactArgs contact;
     LoadArgs load;
   };
   auto args = std::make_shared<Args>();
@@ -131,14 +131,11 @@ Runner AddDisassembleCommand(CLI::App& app) {
   CLI::Option* contacts_flag = cmd->add_flag(
       "--contacts", args->contacts,
       "Accept a removal only if a grasp or a push can carry the part along it (contact level)");
-  CLI::Option* mu_option =
-      cmd->add_option("--mu", args->mu, "With --contacts: friction coefficient (default 0.2)")
-          ->needs(contacts_flag);
-  cmd->add_option("--gripper", args->gripper_path,
-                  "With --contacts: gripper description (JSON, fields in docs/formats.md)")
-      ->needs(contacts_flag);
+  AddContactOptions(cmd, &args->contact, "With --contacts: ");
+  args->contact.mu_option->needs(contacts_flag);
+  args->contact.gripper_option->needs(contacts_flag);
   AddLoadOptions(cmd, &args->load);
-  return [args, mu_option]() {
+  return [args]() {
     const io::LoadedAssembly loaded = io::LoadAssembly(args->assembly, ToLoadOptions(args->load));
     const geometry::Assembly& assembly = loaded.assembly;
     if (assembly.num_parts() > disassembly::kMaxParts) {
@@ -163,10 +160,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
     const disassembly::AlwaysExecutable always;
     std::unique_ptr<disassembly::ContactExecutabilityCheck> contact_check;
     if (args->contacts) {
-      contact::ContactOptions contact_options;
-      contact_options.seed = args->seed;
-      if (!args->gripper_path.empty()) contact_options.gripper = contact::LoadGripperFile(args->gripper_path);
-      if (mu_option->count() > 0) contact_options.gripper.mu = args->mu;
+      const contact::ContactOptions contact_options = ToContactOptions(args->contact, args->seed);
       contact_check = std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, contact_options);
     }
     const disassembly::ExecutabilityCheck& exec =

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "assemble/cli/commands.h"
+#include "assemble/cli/contact_options.h"
 #include "assemble/cli/load_options.h"
 #include "assemble/common/interrupt.h"
 #include "assemble/common/timer.h"
@@ -43,8 +44,7 @@ Runner AddPlanCommand(CLI::App& app) {
     std::uint64_t seed = 1;
     double time_limit = 120;
     double motion_time = 5;
-    double mu = 0.2;
-    std::string gripper_path;
+    ContactArgs contact;
     bool snapshots = false;
     bool no_contact_check = false;
     std::string sequencer = "physics";
@@ -67,10 +67,7 @@ Runner AddPlanCommand(CLI::App& app) {
   cmd->add_option("--motion-time", args->motion_time,
                   "Seconds of RRT-Connect per part before giving up (default 5)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--mu", args->mu, "Friction coefficient for grasps and pushes (default 0.2)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--gripper", args->gripper_path,
-                  "Gripper description (JSON; fields and defaults in docs/formats.md)");
+  AddContactOptions(cmd, &args->contact);
   cmd->add_flag("--snapshots", args->snapshots,
                 "Also write OUTDIR/step_NN.png per step (headless Chromium)");
   cmd->add_flag("--no-contact-check", args->no_contact_check,
@@ -100,9 +97,8 @@ Runner AddPlanCommand(CLI::App& app) {
 
     plan::PipelineOptions options;
     options.seed = args->seed;
-    options.contact.seed = args->seed;
-    if (!args->gripper_path.empty()) options.contact.gripper = contact::LoadGripperFile(args->gripper_path);
-    options.contact.gripper.mu = args->mu;
+    // The gripper file's mu stands unless --mu is given (it used to be overwritten by 0.2).
+    options.contact = ToContactOptions(args->contact, args->seed);
     options.motion.time_budget_s = args->motion_time;
     disassembly::PlannerOptions planner;
     planner.time_limit_s = args->time_limit;

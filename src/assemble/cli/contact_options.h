@@ -1,0 +1,48 @@
+#pragma once
+
+#include <cctype>
+#include <cstdint>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "assemble/contact/gripper.h"
+#include "assemble/contact/contact_planner.h"
+
+namespace assemble::cli {
+
+/// The contact-level options the verbs that check contacts share (`plan`, `contacts`,
+/// `disassemble --contacts`).
+struct ContactArgs {
+  double mu = 0.2;
+  std::string gripper_path;
+  CLI::Option* mu_option = nullptr;       ///< set by AddContactOptions
+  CLI::Option* gripper_option = nullptr;  ///< set by AddContactOptions
+};
+
+/// Adds --mu and --gripper. `prefix` starts their help ("With --contacts: " for disassemble).
+inline void AddContactOptions(CLI::App* cmd, ContactArgs* args, const std::string& prefix = "") {
+  const auto help = [&prefix](std::string text) {
+    if (prefix.empty()) text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
+    return prefix + text;
+  };
+  args->mu_option = cmd->add_option("--mu", args->mu,
+                                    help("friction coefficient for grasps and pushes (default: "
+                                         "the gripper file's, else 0.2)"))
+                        ->check(CLI::NonNegativeNumber);
+  args->gripper_option = cmd->add_option(
+      "--gripper", args->gripper_path,
+      help("gripper description (JSON; fields and defaults in docs/formats.md)"));
+}
+
+/// The contact options the arguments give: the gripper file when one is named, with --mu on top
+/// when it was given.
+inline contact::ContactOptions ToContactOptions(const ContactArgs& args, std::uint64_t seed) {
+  contact::ContactOptions options;
+  options.seed = seed;
+  if (!args.gripper_path.empty()) options.gripper = contact::LoadGripperFile(args.gripper_path);
+  if (args.mu_option != nullptr && args.mu_option->count() > 0) options.gripper.mu = args.mu;
+  return options;
+}
+
+}  // namespace assemble::cli

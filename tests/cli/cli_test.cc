@@ -1,4 +1,6 @@
 // Runs the `assemble` executable as a user would and checks exit codes and messages.
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -27,6 +29,26 @@ TEST(CliTest, InspectTheBundledExample) {
   const nlohmann::json j = nlohmann::json::parse(testing::ReadFile(dir / "out" / "report.json"));
   EXPECT_EQ(j["parts"].size(), 5u);
   EXPECT_EQ(j["units"], "unknown");
+}
+
+// train, eval and plan --sequencer past run in assemble-learn (assemble carries no libtorch).
+TEST(CliTest, LearnedVerbsRunInTheLearnBinary) {
+  const CommandResult help = RunCommand(Assemble("train --help"));
+  EXPECT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_NE(help.out.find("Usage: assemble train"), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find("--epochs"), std::string::npos) << help.out;  // the real options
+  // Without assemble-learn beside it: one clear line, exit 2.
+  TempDir dir;
+  std::filesystem::copy_file(ASSEMBLE_BINARY, dir / "assemble");
+  std::filesystem::permissions(dir / "assemble", std::filesystem::perms::owner_all);
+  for (const std::string& args : {std::string(" eval model.pt data"),
+                                  " plan " + (testing::SourceDir() / "examples" / "beam").string() +
+                                      " --sequencer past -o " + (dir / "out").string()}) {
+    const CommandResult r = RunCommand((dir / "assemble").string() + args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.out << r.err;
+    EXPECT_NE(r.err.find("assemble-learn"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
 }
 
 TEST(CliTest, UnitsOverrideIsReported) {

@@ -24,7 +24,15 @@ Runner AddVerifyCommand(CLI::App& app);
 Runner AddContactsCommand(CLI::App& app);
 Runner AddDatasetCommand(CLI::App& app);
 Runner AddGenerateCommand(CLI::App& app);
-Runner AddTrainCommand(CLI::App& app);
-Runner AddEvalCommand(CLI::App& app);
+Runner AddTrainCommand(CLI::App& app);  ///< in assemble-learn only (learn_handoff.h)
+Runner AddEvalCommand(CLI::App& app);   ///< in assemble-learn only
+
+/// The descriptions of the learned-sequencer verbs (shared by both binaries).
+inline constexpr const char* kTrainDescription =
+    "Train PAST on a dataset (assemble dataset's output folder): OUTDIR/model.pt, "
+    "checkpoint.pt (resume by rerunning), metrics.csv, metrics.json, report.html.";
+inline constexpr const char* kEvalDescription =
+    "Evaluate PAST models on a dataset split: 1-Acc, Seq-Acc, CT (the paper's Table I) and "
+    "accuracy and pose error against the number of parts.";
 
 }  // namespace assemble::cli

@@ -42,10 +42,7 @@ Runner AddTrainCommand(CLI::App& app) {
     std::string command;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand(
-      "train",
-      "Train PAST on a dataset (assemble dataset's output folder): OUTDIR/model.pt, "
-      "checkpoint.pt (resume by rerunning), metrics.csv, metrics.json, report.html.");
+  CLI::App* cmd = app.add_subcommand("train", kTrainDescription);
   cmd->add_option("dataset", args->dataset, "Dataset folder (with index.json)")->required();
   cmd->add_option("-o,--output", args->outdir, "Output folder")->required();
   cmd->add_option("--config", args->config, "Sizes: small (CPU, default) or paper");
@@ -120,10 +117,7 @@ Runner AddEvalCommand(CLI::App& app) {
     learn::EvalOptions options;
   };
   auto args = std::make_shared<Args>();
-  CLI::App* cmd = app.add_subcommand(
-      "eval",
-      "Evaluate PAST models on a dataset split: 1-Acc, Seq-Acc, CT (the paper's Table I) and "
-      "accuracy and pose error against the number of parts.");
+  CLI::App* cmd = app.add_subcommand("eval", kEvalDescription);
   cmd->add_option("model_and_dataset", args->paths, "MODEL.pt [MODEL.pt ...] DATASET")
       ->required()
       ->expected(2, 64);

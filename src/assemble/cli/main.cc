@@ -8,11 +8,13 @@
 #include <CLI/CLI.hpp>
 
 #include "assemble/cli/commands.h"
+#include "assemble/cli/learn_handoff.h"
 #include "assemble/common/error.h"
 #include "assemble/common/log.h"
 
 int main(int argc, char** argv) {
   using namespace assemble;
+  cli::SetCommandLine(argc, argv);
   CLI::App app{"assemble: a robotic assembly planner (sequence, motion and contact levels)",
                "assemble"};
   app.require_subcommand(1);
@@ -30,8 +32,13 @@ int main(int argc, char** argv) {
   add(cli::AddVerifyCommand(app));
   add(cli::AddDatasetCommand(app));
   add(cli::AddGenerateCommand(app));
+#if ASSEMBLE_LEARN_IN_PROCESS
   add(cli::AddTrainCommand(app));
   add(cli::AddEvalCommand(app));
+#else
+  add(cli::AddLearnHandOffCommand(app, "train", cli::kTrainDescription));
+  add(cli::AddLearnHandOffCommand(app, "eval", cli::kEvalDescription));
+#endif
 
   try {
     app.parse(argc, argv);

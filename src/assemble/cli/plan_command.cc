@@ -11,7 +11,11 @@
 #include "assemble/common/interrupt.h"
 #include "assemble/common/timer.h"
 #include "assemble/contact/gripper.h"
+#if ASSEMBLE_LEARN_IN_PROCESS
 #include "assemble/learn/past_sequencer.h"
+#else
+#include "assemble/cli/learn_handoff.h"
+#endif
 #include "assemble/plan/pipeline.h"
 #include "assemble/plan/viewer.h"
 
@@ -27,6 +31,7 @@ std::string DefaultAssembly() {
   return (std::filesystem::path(ASSEMBLE_SOURCE_DIR) / "examples/beam").string();
 }
 
+#if ASSEMBLE_LEARN_IN_PROCESS
 // The bundled PAST model: models/past-small.pt under the working directory, else under the
 // source tree this binary was built from.
 std::string DefaultPastModel() {
@@ -34,6 +39,7 @@ std::string DefaultPastModel() {
   if (std::filesystem::exists(local)) return local.string();
   return (std::filesystem::path(ASSEMBLE_SOURCE_DIR) / "models/past-small.pt").string();
 }
+#endif
 
 }  // namespace
 
@@ -81,6 +87,10 @@ Runner AddPlanCommand(CLI::App& app) {
                   "models/past-small.pt)");
   AddLoadOptions(cmd, &args->load);
   return [args]() {
+#if !ASSEMBLE_LEARN_IN_PROCESS
+    // PAST needs libtorch, which only assemble-learn loads (learn_handoff.h).
+    if (args->sequencer != "physics") return RunInLearnBinary();
+#endif
     if (args->assembly.empty()) args->assembly = DefaultAssembly();
     const io::LoadedAssembly loaded = io::LoadAssembly(args->assembly, ToLoadOptions(args->load));
     const geometry::Assembly& assembly = loaded.assembly;
@@ -105,6 +115,7 @@ Runner AddPlanCommand(CLI::App& app) {
     planner.show_progress = true;
     plan::PhysicsSequencer physics(disassembly::RemovalOptions{}, planner, options.contact,
                                    !args->no_contact_check);
+#if ASSEMBLE_LEARN_IN_PROCESS
     std::unique_ptr<learn::PastSequencer> past;
     std::string sequencer_name = "physics";
     if (args->sequencer != "physics") {
@@ -124,6 +135,10 @@ Runner AddPlanCommand(CLI::App& app) {
       std::printf("sequencer  %s\n", sequencer_name.c_str());
     }
     plan::Sequencer& sequencer = past ? static_cast<plan::Sequencer&>(*past) : physics;
+#else
+    const std::string sequencer_name = "physics";
+    plan::Sequencer& sequencer = physics;
+#endif
     plan::PipelineResult result = plan::RunPipeline(assembly, sequencer, options);
     result.plan.sequencer = sequencer_name;
     if (InterruptRequested()) {

@@ -72,7 +72,10 @@ struct PushOptions {
   /// less than this (length) from where the turn began: a screw torque that spins a part on an
   /// axle, or drives it along far slower than any thread it could be on. Whatever this is, every
   /// full turn's worth of steps (a point at the part's radius moving 2π radius, at least
-  /// stall_steps) the centre of mass must move twice the step length, turning or not.
+  /// stall_steps) the centre of mass must move twice the step length, turning or not. With a
+  /// force, also kStuck when after n full turns the centre of mass has advanced less than
+  /// n × half of this along the force: a thread drives a part steadily, a part tumbling in a
+  /// cage wanders back and forth.
   double min_advance_per_turn = 0;
   /// Coulomb coefficient of the penalty contacts (0: frictionless). Friction opposes each
   /// contact's sliding; when it would reverse the motion the part sticks (kStuck).

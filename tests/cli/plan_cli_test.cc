@@ -107,16 +107,25 @@ std::string FolderTestName(const ::testing::TestParamInfo<std::string>& info) {
   return name;
 }
 
+// A test on one folder of ../shared/assemblies (the parameter); skipped when it is absent.
+class SharedAssemblyTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    if (!std::filesystem::exists(folder())) {
+      GTEST_SKIP() << folder() << " not found (set -DASSEMBLE_ASSEMBLIES_DIR)";
+    }
+  }
+  std::filesystem::path folder() const {
+    return std::filesystem::path(ASSEMBLE_ASSEMBLIES_DIR) / GetParam();
+  }
+};
+
 // Shared assemblies: a complete plan that verifies (slow: a minute in all).
-class RealPlanTest : public ::testing::TestWithParam<std::string> {};
+class RealPlanTest : public SharedAssemblyTest {};
 
 TEST_P(RealPlanTest, PlansAndVerifies) {
-  const std::filesystem::path folder = std::filesystem::path(ASSEMBLE_ASSEMBLIES_DIR) / GetParam();
-  if (!std::filesystem::exists(folder)) {
-    GTEST_SKIP() << folder << " not found (set -DASSEMBLE_ASSEMBLIES_DIR)";
-  }
   const testing::TempDir dir;
-  PlanAndVerify(folder, dir.path());
+  PlanAndVerify(folder(), dir.path());
 }
 
 INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
@@ -129,16 +138,12 @@ INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
 // Shared assemblies whose plans are still incomplete (steps without a contact): `plan` exits 1,
 // but what it wrote must still pass verify, whose path check does not depend on the contacts
 // (the IKEA box once had a panel's sweep cut 0.0028 into its neighbour at a corner).
-class IncompleteRealPlanTest : public ::testing::TestWithParam<std::string> {};
+class IncompleteRealPlanTest : public SharedAssemblyTest {};
 
 TEST_P(IncompleteRealPlanTest, WhatIsPlannedStillVerifies) {
-  const std::filesystem::path folder = std::filesystem::path(ASSEMBLE_ASSEMBLIES_DIR) / GetParam();
-  if (!std::filesystem::exists(folder)) {
-    GTEST_SKIP() << folder << " not found (set -DASSEMBLE_ASSEMBLIES_DIR)";
-  }
   const testing::TempDir dir;
   const CommandResult plan =
-      RunCommand(Assemble("plan " + folder.string() + " -o " + dir.path().string()));
+      RunCommand(Assemble("plan " + folder().string() + " -o " + dir.path().string()));
   ASSERT_TRUE(plan.exit_code == 0 || plan.exit_code == 1) << plan.out << plan.err;
   const CommandResult verify =
       RunCommand(Assemble("verify " + (dir.path() / "plan.json").string()));

@@ -8,7 +8,8 @@ cmake_path(ABSOLUTE_PATH ASSEMBLE_ASSEMBLIES_DIR NORMALIZE OUTPUT_VARIABLE _asse
 
 add_library(assemble_bench_util STATIC bench_util.cc)
 target_include_directories(assemble_bench_util PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(assemble_bench_util PRIVATE assemble_build_flags)
+target_link_libraries(assemble_bench_util PUBLIC CLI11::CLI11 PRIVATE fmt::fmt TBB::tbb
+  assemble_build_flags)
 
 add_executable(bench_load bench_load.cc)
 target_link_libraries(bench_load PRIVATE assemble::io assemble_bench_util TBB::tbb assemble_build_flags)
@@ -71,6 +72,10 @@ if(ASSEMBLE_BUILD_TESTS)
   add_test(NAME bench_plan_smoke COMMAND bench_plan --time-limit 60
            ${PROJECT_SOURCE_DIR}/examples/beam)
   add_test(NAME bench_generate_smoke COMMAND bench_generate --per-family 1 --max-parts 4 box)
+  # A bad command line is refused with CLI11's message and exit 2 (not an uncaught exception).
+  add_test(NAME bench_plan_bad_command_line
+           COMMAND sh -c "\"$<TARGET_FILE:bench_plan>\" --time-limit soon; test \$? -eq 2")
+  set_tests_properties(bench_plan_bad_command_line PROPERTIES LABELS bench)
   set_tests_properties(bench_motion_smoke bench_plan_smoke bench_generate_smoke PROPERTIES LABELS bench)
   set_tests_properties(bench_geometry_smoke bench_load_smoke bench_disassembly_smoke
                        bench_contact_smoke PROPERTIES LABELS bench)

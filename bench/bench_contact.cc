@@ -11,7 +11,6 @@
 //
 // Each assembly runs in a fresh child process so that its peak RSS is its own.
 #include <fmt/format.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -134,28 +133,20 @@ int MeasureAssembly(const fs::path& folder, double time_limit, std::size_t sampl
 }
 
 int Main(int argc, char** argv) {
-  double time_limit = 120;
+  CLI::App app{"bench_contact: the contact level per real assembly and part, as a Markdown table"};
+  TableArgs args;
+  AddTableArgs(app, &args, 0);
   std::size_t samples = contact::ContactOptions{}.samples;
-  std::vector<fs::path> folders;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--assembly" && i + 3 < argc) {
-      return MeasureAssembly(argv[i + 1], std::stod(argv[i + 2]), std::stoul(argv[i + 3]));
-    } else if (arg == "--time-limit" && i + 1 < argc) {
-      time_limit = std::stod(argv[++i]);
-    } else if (arg == "--samples" && i + 1 < argc) {
-      samples = std::stoul(argv[++i]);
-    } else if (arg.starts_with("-")) {
-      std::printf("usage: %s [--time-limit SECONDS] [--samples N] [ASSEMBLY_FOLDER...]\n", argv[0]);
-      return arg == "--help" || arg == "-h" ? 0 : 2;
-    } else {
-      folders.emplace_back(arg);
-    }
-  }
+  app.add_option("--samples", samples, "Surface samples per part")->capture_default_str();
+  std::vector<std::string> row;  // FOLDER TIME_LIMIT SAMPLES: one assembly in this process
+  app.add_option("--assembly", row, "One assembly in this process")->expected(3)->group("");
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
+  if (!row.empty()) return MeasureAssembly(row[0], std::stod(row[1]), std::stoul(row[2]));
+  const double time_limit = args.time_limit;
+  std::vector<fs::path> folders = args.folders;
   if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   std::printf("## bench_contact\n\n");
-  std::printf("machine: %s, %d usable CPUs (TBB concurrency %d)\n\n", CpuModel().c_str(),
-              UsableCpus(), tbb::this_task_arena::max_concurrency());
+  std::printf("machine: %s\n\n", MachineLine().c_str());
   std::printf(
       "target: every part gets a contact for its removal motion or a clear reason; median check "
       "under 10 ms per part. %zu surface samples per part, default gripper (fractions of the "

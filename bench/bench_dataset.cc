@@ -9,7 +9,6 @@
 #include <fmt/format.h>
 
 #include <cstdio>
-#include <cstring>
 #include <string>
 #include <thread>
 #include <vector>
@@ -120,18 +119,17 @@ void Throughput(const std::vector<fs::path>& corpus, double time_limit) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  CLI::App app{"bench_dataset: storage layouts, and assemble dataset's blueprints/s"};
   double time_limit = 60;
   bool storage_only = false;
   std::vector<fs::path> corpus;
-  for (int k = 1; k < argc; ++k) {
-    if (std::strcmp(argv[k], "--time-limit") == 0 && k + 1 < argc) {
-      time_limit = std::atof(argv[++k]);
-    } else if (std::strcmp(argv[k], "--storage-only") == 0) {
-      storage_only = true;
-    } else {
-      corpus.emplace_back(argv[k]);
-    }
-  }
+  app.add_option("--time-limit", time_limit, "Seconds per blueprint")
+      ->capture_default_str()
+      ->check(assemble::bench::Positive());
+  app.add_flag("--storage-only", storage_only, "Only the storage layouts");
+  app.add_option("corpus", corpus,
+                 "Assembly folders or folders of them (default: the beam, factory, industreal)");
+  if (const auto code = assemble::bench::ParseCommandLine(app, argc, argv)) return *code;
   try {
     Storage();
     if (storage_only) return 0;

@@ -15,8 +15,6 @@
 #include <string>
 #include <vector>
 
-#include <tbb/task_arena.h>
-
 #include "assemble/common/error.h"
 #include "assemble/common/timer.h"
 #include "assemble/disassembly/contact_check.h"
@@ -80,25 +78,16 @@ int MeasureRow(const fs::path& folder, const std::string& directions, double tim
 
 
 int Main(int argc, char** argv) {
-  double time_limit = 120;
-  std::vector<fs::path> folders;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--row" && i + 3 < argc) {
-      return MeasureRow(argv[i + 1], argv[i + 2], std::stod(argv[i + 3]));
-    } else if (arg == "--time-limit" && i + 1 < argc) {
-      time_limit = std::stod(argv[++i]);
-    } else if (arg.starts_with("-")) {
-      std::printf("usage: %s [--time-limit SECONDS] [ASSEMBLY_FOLDER...]\n", argv[0]);
-      return arg == "--help" || arg == "-h" ? 0 : 2;
-    } else {
-      folders.emplace_back(arg);
-    }
-  }
+  CLI::App app{"bench_disassembly: the sequence level per real assembly, as a Markdown table"};
+  TableArgs args;
+  AddTableArgs(app, &args, 3);
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
+  if (!args.row.empty()) return MeasureRow(args.row[0], args.row[1], std::stod(args.row[2]));
+  const double time_limit = args.time_limit;
+  std::vector<fs::path> folders = args.folders;
   if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   std::printf("## bench_disassembly\n\n");
-  std::printf("machine: %s, %d usable CPUs (TBB concurrency %d)\n\n", CpuModel().c_str(),
-              UsableCpus(), tbb::this_task_arena::max_concurrency());
+  std::printf("machine: %s\n\n", MachineLine().c_str());
   std::printf(
       "targets: every assembly solved; first sequence < 1 s median; full enumeration < 10 s for "
       "up to 9 parts. setup = load + SDFs, BVHs, samples and initial overlaps; first and all "

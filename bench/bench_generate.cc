@@ -10,7 +10,6 @@
 // beside the enumeration's.
 #include <fmt/format.h>
 #include <sys/resource.h>
-#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -72,36 +71,34 @@ Enumeration Enumerate(const geometry::Assembly& assembly, bool physics, double t
 }
 
 int Main(int argc, char** argv) {
+  CLI::App app{"bench_generate: generated blueprints per family and the planner on them"};
   int per_family = 3, max_parts = 10;
   std::uint64_t seed = 1;
   double time_limit = 600;
+  std::vector<std::string> family_names;
+  app.add_option("--per-family", per_family, "Blueprints per family")
+      ->capture_default_str()
+      ->check(Positive());
+  app.add_option("--max-parts", max_parts, "Part budget per blueprint")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 20));
+  app.add_option("--seed", seed, "Seed of the blueprints")->capture_default_str();
+  app.add_option("--time-limit", time_limit, "Seconds per enumeration")
+      ->capture_default_str()
+      ->check(Positive());
+  app.add_option("families", family_names, "Families (default: all)")
+      ->check([](const std::string& name) {
+        return generate::ParseFamily(name) ? std::string() : "unknown family " + name;
+      });
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
   std::vector<generate::Family> families;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--per-family" && i + 1 < argc) {
-      per_family = std::stoi(argv[++i]);
-    } else if (arg == "--max-parts" && i + 1 < argc) {
-      max_parts = std::stoi(argv[++i]);
-    } else if (arg == "--seed" && i + 1 < argc) {
-      seed = std::stoull(argv[++i]);
-    } else if (arg == "--time-limit" && i + 1 < argc) {
-      time_limit = std::stod(argv[++i]);
-    } else if (const auto f = generate::ParseFamily(arg); f) {
-      families.push_back(*f);
-    } else {
-      std::printf(
-          "usage: %s [--per-family N] [--max-parts P] [--seed S] [--time-limit S] [FAMILY...]\n",
-          argv[0]);
-      return arg == "--help" || arg == "-h" ? 0 : 2;
-    }
-  }
+  for (const std::string& name : family_names) families.push_back(*generate::ParseFamily(name));
   if (families.empty()) families = generate::AllFamilies();
   const fs::path dir =
       fs::temp_directory_path() / fmt::format("bench_generate_{}", static_cast<long>(getpid()));
 
   std::printf("## bench_generate\n\n");
-  std::printf("machine: %s, %d usable CPUs (TBB concurrency %d)\n\n", CpuModel().c_str(),
-              UsableCpus(), tbb::this_task_arena::max_concurrency());
+  std::printf("machine: %s\n\n", MachineLine().c_str());
   std::printf(
       "target: >= 1 blueprint per second per core including the planner's full enumeration, for "
       "blueprints up to 10 parts. Per family the first %d blueprints (seed %llu) with at most %d "

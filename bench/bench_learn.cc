@@ -11,7 +11,6 @@
 // --max-samples N (per blueprint, default 24), --seed N.
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -222,29 +221,20 @@ int TrainDemo(const std::filesystem::path& outdir, int assemblies, int epochs, i
 }  // namespace
 
 int main(int argc, char** argv) {
+  CLI::App app{"bench_learn: PAST forward/backward and CT per configuration; --train-demo"};
   std::string demo;
   int assemblies = 120, epochs = 12, max_samples = 24;
   std::uint64_t seed = 1;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    const bool has_value = i + 1 < argc;
-    if (arg == "--train-demo" && has_value) demo = argv[++i];
-    else if (arg == "--assemblies" && has_value) assemblies = std::atoi(argv[++i]);
-    else if (arg == "--epochs" && has_value) epochs = std::atoi(argv[++i]);
-    else if (arg == "--max-samples" && has_value) max_samples = std::atoi(argv[++i]);
-    else if (arg == "--seed" && has_value) seed = std::strtoull(argv[++i], nullptr, 10);
-    else if (arg == "--no-timing" || arg == "--small") continue;
-    else {
-      std::fprintf(stderr, "usage: bench_learn [--no-timing] [--small] [--train-demo OUTDIR] [--assemblies N] "
-                           "[--epochs N] [--max-samples N] [--seed N]\n");
-      return 2;
-    }
-  }
-  bool timing = true, small_only = false;
-  for (int i = 1; i < argc; ++i) {
-    timing = timing && std::strcmp(argv[i], "--no-timing") != 0;
-    small_only = small_only || std::strcmp(argv[i], "--small") == 0;
-  }
+  bool no_timing = false, small_only = false;
+  app.add_flag("--no-timing", no_timing, "Skip the timing table");
+  app.add_flag("--small", small_only, "Time the small configuration only");
+  app.add_option("--train-demo", demo, "Train and evaluate the demo model into this folder");
+  app.add_option("--assemblies", assemblies, "Demo assemblies")->capture_default_str();
+  app.add_option("--epochs", epochs, "Demo epochs")->capture_default_str();
+  app.add_option("--max-samples", max_samples, "Demo samples per assembly")->capture_default_str();
+  app.add_option("--seed", seed, "Demo seed")->capture_default_str();
+  if (const auto code = assemble::bench::ParseCommandLine(app, argc, argv)) return *code;
+  const bool timing = !no_timing;
   if (timing) TimingTable(small_only);
   if (!demo.empty()) return TrainDemo(demo, assemblies, epochs, max_samples, seed);
   return 0;

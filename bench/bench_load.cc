@@ -21,7 +21,6 @@
 #include <vector>
 
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "assemble/common/error.h"
 #include "assemble/common/timer.h"
@@ -123,25 +122,14 @@ int MeasureOne(const fs::path& folder, bool per_part) {
 }
 
 int Main(int argc, char** argv) {
+  CLI::App app{"bench_load: load and cache-build time and memory per assembly, as a Markdown table"};
   bool per_part = false;
-  std::optional<fs::path> row_folder;
   std::vector<fs::path> folders;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--per-part") {
-      per_part = true;
-    } else if (arg == "--row" && i + 1 < argc) {
-      row_folder = argv[++i];
-    } else if (arg == "--help" || arg == "-h" || arg.starts_with("-")) {
-      std::printf(
-          "usage: %s [--per-part] [ASSEMBLY_FOLDER...]\n"
-          "       %s [--per-part] --row ASSEMBLY_FOLDER\n",
-          argv[0], argv[0]);
-      return arg == "--help" || arg == "-h" ? 0 : 2;
-    } else {
-      folders.emplace_back(arg);
-    }
-  }
+  std::optional<fs::path> row_folder;
+  app.add_flag("--per-part", per_part, "A row per part too");
+  app.add_option("folders", folders, "Assembly folders (default: gamepad and gears_4part)");
+  app.add_option("--row", row_folder, "One row in this process")->group("");
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
   if (row_folder) return MeasureOne(*row_folder, per_part);
   if (folders.empty()) {
     const fs::path root = ASSEMBLE_ASSEMBLIES_DIR;
@@ -149,8 +137,7 @@ int Main(int argc, char** argv) {
   }
 
   std::printf("## bench_load\n\n");
-  std::printf("machine: %s, %d usable CPUs (TBB concurrency %d); build %s\n\n", CpuModel().c_str(),
-              UsableCpus(), tbb::this_task_arena::max_concurrency(), ASSEMBLE_BUILD_TYPE);
+  std::printf("machine: %s; build %s\n\n", MachineLine().c_str(), ASSEMBLE_BUILD_TYPE);
   std::printf(
       "target per assembly: load + cache build < %.0f ms and peak RSS < %.0f MB. Each row "
       "is a fresh process; every stage runs over all parts with tbb::parallel_for; load = "

@@ -105,28 +105,21 @@ int MeasureRow(const fs::path& folder, double time_limit, std::uint64_t seed) {
 }
 
 int Main(int argc, char** argv) {
-  double time_limit = 120;
+  CLI::App app{"bench_motion: the motion level per real assembly, as a Markdown table"};
+  TableArgs args;
+  AddTableArgs(app, &args, 3);
   std::uint64_t seed = 1;
-  std::vector<fs::path> folders;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--row" && i + 3 < argc) {
-      return MeasureRow(argv[i + 1], std::stod(argv[i + 2]), std::stoull(argv[i + 3]));
-    } else if (arg == "--time-limit" && i + 1 < argc) {
-      time_limit = std::stod(argv[++i]);
-    } else if (arg == "--seed" && i + 1 < argc) {
-      seed = std::stoull(argv[++i]);
-    } else if (arg.starts_with("-")) {
-      std::printf("usage: %s [--time-limit SECONDS] [--seed N] [ASSEMBLY_FOLDER...]\n", argv[0]);
-      return arg == "--help" || arg == "-h" ? 0 : 2;
-    } else {
-      folders.emplace_back(arg);
-    }
+  app.add_option("--seed", seed, "Seed of the motion planner")->capture_default_str();
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
+  if (!args.row.empty()) {
+    return MeasureRow(args.row[0], std::stod(args.row[1]), std::stoull(args.row[2]));
   }
+  const double time_limit = args.time_limit;
+  std::vector<fs::path> folders = args.folders;
   if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   std::printf("## bench_motion\n\n");
-  std::printf("machine: %s, %d usable CPUs; parts planned one at a time; seed %llu\n\n",
-              CpuModel().c_str(), UsableCpus(), static_cast<unsigned long long>(seed));
+  std::printf("machine: %s; parts planned one at a time; seed %llu\n\n", MachineLine().c_str(),
+              static_cast<unsigned long long>(seed));
   std::printf(
       "target: every part gets a motion; RRT-Connect median < 100 ms per part. Lengths in the "
       "assembly's "

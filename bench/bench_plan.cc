@@ -12,7 +12,6 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include "assemble/common/timer.h"
@@ -66,25 +65,16 @@ int MeasureRow(const fs::path& folder, double time_limit) {
 }
 
 int Main(int argc, char** argv) {
-  double time_limit = 120;
-  std::vector<fs::path> folders;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--row" && i + 2 < argc) {
-      return MeasureRow(argv[i + 1], std::stod(argv[i + 2]));
-    } else if (arg == "--time-limit" && i + 1 < argc) {
-      time_limit = std::stod(argv[++i]);
-    } else if (arg.starts_with("-")) {
-      std::printf("usage: %s [--time-limit SECONDS] [ASSEMBLY_FOLDER...]\n", argv[0]);
-      return arg == "--help" || arg == "-h" ? 0 : 2;
-    } else {
-      folders.emplace_back(arg);
-    }
-  }
+  CLI::App app{"bench_plan: the whole plan per real assembly, as a Markdown table"};
+  TableArgs args;
+  AddTableArgs(app, &args, 2);
+  if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
+  if (!args.row.empty()) return MeasureRow(args.row[0], std::stod(args.row[1]));
+  const double time_limit = args.time_limit;
+  std::vector<fs::path> folders = args.folders;
   if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   std::printf("## bench_plan\n\n");
-  std::printf("machine: %s, %d usable CPUs (TBB concurrency %d)\n\n", CpuModel().c_str(),
-              UsableCpus(), tbb::this_task_arena::max_concurrency());
+  std::printf("machine: %s\n\n", MachineLine().c_str());
   std::printf(
       "target: total under 1.5 s median. total = load + sequence (setup included) + motion + "
       "contact; complete = steps with a motion and a contact; check = assemble verify on the "

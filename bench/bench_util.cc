@@ -11,6 +11,9 @@
 #include <cstring>
 #include <fstream>
 
+#include <fmt/format.h>
+#include <tbb/task_arena.h>
+
 extern char** environ;
 
 namespace assemble::bench {
@@ -33,6 +36,11 @@ int UsableCpus() {
   CPU_ZERO(&set);
   if (sched_getaffinity(0, sizeof(set), &set) == 0) return CPU_COUNT(&set);
   return static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN));
+}
+
+std::string MachineLine() {
+  return fmt::format("{}, {} usable CPUs (TBB concurrency {})", CpuModel(), UsableCpus(),
+                     tbb::this_task_arena::max_concurrency());
 }
 
 double ResidentMb() {
@@ -79,6 +87,38 @@ int RunSelfInChild(const std::vector<std::string>& args, const std::string& labe
     return 3;
   }
   return WIFEXITED(status) ? WEXITSTATUS(status) : 3;
+}
+
+CLI::Validator Positive() {
+  return CLI::Validator(
+      [](const std::string& text) -> std::string {
+        double value = 0;
+        if (CLI::detail::lexical_cast(text, value) && value > 0) return {};
+        return "expected a number above zero, got '" + text + "'";
+      },
+      "POSITIVE");
+}
+
+void AddTableArgs(CLI::App& app, TableArgs* args, int row_values) {
+  app.add_option("--time-limit", args->time_limit, "Seconds per assembly for the sequence level")
+      ->capture_default_str()
+      ->check(Positive());
+  app.add_option("folders", args->folders,
+                 "Assembly folders (default: every assembly under ASSEMBLE_ASSEMBLIES_DIR)");
+  if (row_values > 0) {
+    app.add_option("--row", args->row, "One row in this process (what the parent passes)")
+        ->expected(row_values)
+        ->group("");  // hidden
+  }
+}
+
+std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  return std::nullopt;
 }
 
 }  // namespace assemble::bench

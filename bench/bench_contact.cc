@@ -137,14 +137,16 @@ int Main(int argc, char** argv) {
   TableArgs args;
   AddTableArgs(app, &args, 0);
   std::size_t samples = contact::ContactOptions{}.samples;
-  app.add_option("--samples", samples, "Surface samples per part")->capture_default_str();
+  app.add_option("--samples", samples, "Surface samples per part")
+      ->capture_default_str()
+      ->check(Positive());
   std::vector<std::string> row;  // FOLDER TIME_LIMIT SAMPLES: one assembly in this process
   app.add_option("--assembly", row, "One assembly in this process")->expected(3)->group("");
   if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
   if (!row.empty()) return MeasureAssembly(row[0], std::stod(row[1]), std::stoul(row[2]));
+  if (args.folders.empty()) args.folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   const double time_limit = args.time_limit;
-  std::vector<fs::path> folders = args.folders;
-  if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
+  const std::vector<fs::path>& folders = args.folders;
   std::printf("## bench_contact\n\n");
   std::printf("machine: %s\n\n", MachineLine().c_str());
   std::printf(

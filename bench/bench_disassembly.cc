@@ -83,9 +83,9 @@ int Main(int argc, char** argv) {
   AddTableArgs(app, &args, 3);
   if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
   if (!args.row.empty()) return MeasureRow(args.row[0], args.row[1], std::stod(args.row[2]));
+  if (args.folders.empty()) args.folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   const double time_limit = args.time_limit;
-  std::vector<fs::path> folders = args.folders;
-  if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
+  const std::vector<fs::path>& folders = args.folders;
   std::printf("## bench_disassembly\n\n");
   std::printf("machine: %s\n\n", MachineLine().c_str());
   std::printf(

@@ -229,9 +229,15 @@ int main(int argc, char** argv) {
   app.add_flag("--no-timing", no_timing, "Skip the timing table");
   app.add_flag("--small", small_only, "Time the small configuration only");
   app.add_option("--train-demo", demo, "Train and evaluate the demo model into this folder");
-  app.add_option("--assemblies", assemblies, "Demo assemblies")->capture_default_str();
-  app.add_option("--epochs", epochs, "Demo epochs")->capture_default_str();
-  app.add_option("--max-samples", max_samples, "Demo samples per assembly")->capture_default_str();
+  app.add_option("--assemblies", assemblies, "Demo assemblies")
+      ->capture_default_str()
+      ->check(assemble::bench::Positive());
+  app.add_option("--epochs", epochs, "Demo epochs")
+      ->capture_default_str()
+      ->check(assemble::bench::Positive());
+  app.add_option("--max-samples", max_samples, "Demo samples per assembly")
+      ->capture_default_str()
+      ->check(assemble::bench::Positive());
   app.add_option("--seed", seed, "Demo seed")->capture_default_str();
   if (const auto code = assemble::bench::ParseCommandLine(app, argc, argv)) return *code;
   const bool timing = !no_timing;

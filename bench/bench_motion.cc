@@ -114,9 +114,9 @@ int Main(int argc, char** argv) {
   if (!args.row.empty()) {
     return MeasureRow(args.row[0], std::stod(args.row[1]), std::stoull(args.row[2]));
   }
+  if (args.folders.empty()) args.folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   const double time_limit = args.time_limit;
-  std::vector<fs::path> folders = args.folders;
-  if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
+  const std::vector<fs::path>& folders = args.folders;
   std::printf("## bench_motion\n\n");
   std::printf("machine: %s; parts planned one at a time; seed %llu\n\n", MachineLine().c_str(),
               static_cast<unsigned long long>(seed));

@@ -70,9 +70,9 @@ int Main(int argc, char** argv) {
   AddTableArgs(app, &args, 2);
   if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
   if (!args.row.empty()) return MeasureRow(args.row[0], std::stod(args.row[1]));
+  if (args.folders.empty()) args.folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   const double time_limit = args.time_limit;
-  std::vector<fs::path> folders = args.folders;
-  if (folders.empty()) folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
+  const std::vector<fs::path>& folders = args.folders;
   std::printf("## bench_plan\n\n");
   std::printf("machine: %s\n\n", MachineLine().c_str());
   std::printf(

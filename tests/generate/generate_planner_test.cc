@@ -4,6 +4,8 @@
 // assemblies: a part b may only go in next when every a of a pair (a, b) is already assembled.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "assemble/dataset/blueprint.h"
 #include "assemble/disassembly/planner.h"
 #include "assemble/generate/generator.h"
@@ -71,6 +73,75 @@ TEST_P(PlannerOnFamilyTest, EveryFeasibleSequenceRespectsThePrecedence) {
 // straight; sweeps may find fewer sequences than pushes, but every one must respect the pairs).
 TEST_P(PlannerOnFamilyTest, SweepsOnlyRespectThePrecedenceOnLargerBlueprints) {
   CheckPrecedence(GetParam(), 1, 9, false);
+}
+
+// An L-slot slide whose bar no single push takes out (slide-s1-000214 of the README's corpus:
+// the -x push sticks at the leg's wall, the diagonal one wedges): a second push from where the
+// -x push stopped, up the open leg, does. Without chaining the blueprint has no sequence.
+TEST(ChainedPushTest, LSlotBarNeedsASecondPushFromWhereTheFirstStopped) {
+  const Blueprint bp = GenerateBlueprint(Family::kSlide, 1, 214, GenerateOptions{.max_parts = 10});
+  ASSERT_EQ(bp.variant, "l-slot");
+  testing::TempDir dir;
+  WriteBlueprint(bp, dir / bp.id);
+  const io::LoadedAssembly loaded = io::LoadAssembly(dir / bp.id);
+  const geometry::Assembly& assembly = loaded.assembly;
+  const std::size_t frame = *assembly.FindPart("frame");
+  const std::size_t bar = *assembly.FindPart("bar1");
+  const disassembly::PartSet others = disassembly::Bit(frame);
+  for (const bool chain : {false, true}) {
+    SCOPED_TRACE(chain ? "chained" : "single pushes");
+    disassembly::RemovalOptions removal;
+    removal.chain_pushes = chain;
+    const disassembly::PhysicsRemovalOracle oracle(assembly, removal);
+    const disassembly::Removal r = oracle.TryRemove(bar, others);
+    ASSERT_EQ(r.feasible, chain);
+    if (!chain) {
+      EXPECT_EQ(r.blockers, others);
+      continue;
+    }
+    EXPECT_EQ(r.method, disassembly::RemovalMethod::kPhysics);
+    // Along the slot's run (-x), then up the open leg (+z), and out above the frame.
+    EXPECT_GT(-r.direction_W.x(), 0.99);
+    EXPECT_GT(r.then_direction_W.z(), 0.99);
+    double slot_run = 0;
+    for (const auto& [name, value] : bp.parameters) {
+      if (name == "slot_run") slot_run = value;
+    }
+    ASSERT_GT(slot_run, 0);
+    const Eigen::Vector3d start = assembly.part(bar).X_WP.translation();
+    const Eigen::Vector3d end = r.path_W.back().translation();
+    EXPECT_LT(end.x(), start.x() - 0.5 * slot_run);
+    double frame_top = -1e300, bar_bottom = 1e300;
+    for (const Eigen::Vector3d& v : assembly.part(frame).mesh.vertices) {
+      frame_top = std::max(frame_top, (assembly.part(frame).X_WP * v).z());
+    }
+    for (const Eigen::Vector3d& v : assembly.part(bar).mesh.vertices) {
+      bar_bottom = std::min(bar_bottom, (r.path_W.back() * v).z());
+    }
+    EXPECT_GT(bar_bottom, frame_top);
+    // The same answer when the attempts are remembered, and again from the memory alone.
+    disassembly::AttemptMemory memory(assembly.num_parts());
+    disassembly::RemovalRequest request{bar, others, disassembly::RemovalEffort::kFull, {}, &memory};
+    const disassembly::Removal first = oracle.TryRemove(request);
+    ASSERT_TRUE(first.feasible);
+    EXPECT_EQ(first.path_W.size(), r.path_W.size());
+    // Asked again, every single push is a remembered failure: the chain's first leg is simulated
+    // again from the assembled pose, and the chain found is the same.
+    const disassembly::Removal again = oracle.TryRemove(request);
+    ASSERT_TRUE(again.feasible);
+    EXPECT_GT(again.simulations_skipped, 0);
+    ASSERT_EQ(again.path_W.size(), r.path_W.size());
+    EXPECT_TRUE(again.path_W.back().isApprox(r.path_W.back(), 1e-9));
+    EXPECT_TRUE(again.then_direction_W.isApprox(r.then_direction_W));
+  }
+  // And the whole plan: the key comes out, then the bar by the chained push.
+  disassembly::PlannerOptions options;
+  options.enumerate_all = true;
+  const disassembly::PhysicsRemovalOracle oracle(assembly, {});
+  const disassembly::DisassemblyResult result =
+      disassembly::PlanDisassembly(assembly, oracle, disassembly::AlwaysExecutable{}, options);
+  ASSERT_EQ(result.status, disassembly::PlanStatus::kSolved) << result.message;
+  EXPECT_GT(result.num_sequences, 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Families, PlannerOnFamilyTest, ::testing::ValuesIn(AllFamilies()),

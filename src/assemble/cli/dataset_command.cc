@@ -47,6 +47,9 @@ Runner AddDatasetCommand(CLI::App& app) {
   cmd->add_option("--threads", o.threads, "Worker threads per process (default 0: every core)");
   cmd->add_option("--shard-blueprints", o.shard_blueprints,
                   "Blueprints per shard file (default 1024)");
+  cmd->add_flag("--no-chain", [&o](std::int64_t) { o.chain_pushes = false; },
+                "Single pushes only, no second push from where one stopped (the labels of "
+                "datasets made before chained pushes)");
   return [args] {
     dataset::BuildOptions options = args->options;
     for (const std::string& c : args->corpus) options.corpus.emplace_back(c);

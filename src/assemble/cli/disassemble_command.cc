@@ -66,6 +66,9 @@ std::string DisassemblyToJson(const io::LoadedAssembly& loaded, const Disassembl
                              {"method", disassembly::ToString(r.method)},
                              {"direction", io::internal::ToJson(r.direction_W)},
                              {"path", path}});
+    if (!r.then_direction_W.isZero()) {
+      j["removals"].back()["then_direction"] = io::internal::ToJson(r.then_direction_W);
+    }
     if (k < contacts.size()) j["removals"].back()["contact"] = ContactToJson(contacts[k]);
   }
   if (!result.states.empty()) {
@@ -105,6 +108,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
     bool all = false;
     bool world_axes = false;
     bool no_physics = false;
+    bool no_chain = false;
     std::uint64_t seed = 1;
     double time_limit = 120;
     std::size_t max_states = 200000;
@@ -127,6 +131,8 @@ Runner AddDisassembleCommand(CLI::App& app) {
   cmd->add_flag("--world-axes", args->world_axes,
                 "Baseline: push along world axes only, as Assemble-Them-All does");
   cmd->add_flag("--no-physics", args->no_physics, "Straight translations only (no simulation)");
+  cmd->add_flag("--no-chain", args->no_chain,
+                "Single pushes only: no second push from where a push stopped");
   // The contact level as the executability check (issue 4).
   CLI::Option* contacts_flag = cmd->add_flag(
       "--contacts", args->contacts,
@@ -150,6 +156,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
     removal_options.directions = args->world_axes ? disassembly::DirectionSet::kWorldAxes
                                                   : disassembly::DirectionSet::kInertiaAxes;
     removal_options.use_physics = !args->no_physics;
+    removal_options.chain_pushes = !args->no_chain;
     const disassembly::PhysicsRemovalOracle oracle(assembly, removal_options);
     const double setup_ms = clock.ElapsedMs();
     disassembly::PlannerOptions options;
@@ -185,9 +192,14 @@ Runner AddDisassembleCommand(CLI::App& app) {
       std::printf("\n%-24s %-12s %9s  %s\n", "removed part", "method", "poses", "direction");
       for (std::size_t k = 0; k < result.removals.size(); ++k) {
         const disassembly::Removal& r = result.removals[k];
-        std::printf("%-24s %-12s %9zu  (%.3f, %.3f, %.3f)\n",
+        std::printf("%-24s %-12s %9zu  (%.3f, %.3f, %.3f)",
                     assembly.part(result.removal_order[k]).id.c_str(), disassembly::ToString(r.method),
                     r.path_W.size(), r.direction_W.x(), r.direction_W.y(), r.direction_W.z());
+        if (!r.then_direction_W.isZero()) {
+          std::printf(" then (%.3f, %.3f, %.3f)", r.then_direction_W.x(), r.then_direction_W.y(),
+                      r.then_direction_W.z());
+        }
+        std::printf("\n");
       }
       std::printf("%-24s %s\n", assembly.part(result.removal_order.back()).id.c_str(), "base (stays)");
     }

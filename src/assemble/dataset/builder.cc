@@ -80,7 +80,8 @@ json RecordOptions(const BuildOptions& o) {
           {"max_states", o.max_states},
           {"target_points", o.target_points},
           {"part_points", o.part_points},
-          {"max_samples_per_blueprint", o.max_samples_per_blueprint}};
+          {"max_samples_per_blueprint", o.max_samples_per_blueprint},
+          {"chain_pushes", o.chain_pushes}};
 }
 
 // Keeps `keep` of the record's states, chosen with the blueprint's seed (partial Fisher–Yates),
@@ -196,7 +197,9 @@ BlueprintOutcome ProcessBlueprint(const BlueprintSource& source, const BuildOpti
       return fail("too_many_parts", fmt::format("{} parts (at most {})", assembly.num_parts(),
                                                 disassembly::kMaxParts));
     }
-    const disassembly::PhysicsRemovalOracle oracle(assembly, {});
+    disassembly::RemovalOptions removal;
+    removal.chain_pushes = options.chain_pushes;
+    const disassembly::PhysicsRemovalOracle oracle(assembly, removal);
     disassembly::PlannerOptions planner;
     planner.enumerate_all = true;
     planner.time_limit_s = options.time_limit_s;

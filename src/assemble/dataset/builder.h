@@ -27,6 +27,9 @@ struct BuildOptions {
   std::size_t max_samples_per_blueprint = 0;  ///< 0: every feasible partial assembly
   std::size_t threads = 0;                    ///< 0: every core
   std::size_t shard_blueprints = 1024;
+  /// The removal oracle's second push from where a push stopped (RemovalOptions::chain_pushes);
+  /// false reproduces the labels of datasets made before it existed.
+  bool chain_pushes = true;
   bool show_progress = false;  ///< progress bar on a terminal
 };
 

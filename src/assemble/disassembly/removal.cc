@@ -502,6 +502,62 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   // Pushes run in parallel batches of the machine's width, in a fixed order; the first success
   // in that order wins, and later batches are not run. Pushes the memory knows to fail are left
   // out; they could not have been the first success.
+  const std::size_t width =
+      static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  // One simulated push (a single one, or a chain's second leg from where the first stopped).
+  const auto simulate = [&](const Eigen::Isometry3d& X_start, const Push& push, std::size_t k,
+                            const char* what) {
+    physics::PushOptions options = base;
+    options.force_W = push.force;
+    options.torque_W = push.torque;
+    // A screw push commands one turn per `pitch` of travel; a thread it could follow has a
+    // pitch of that order (2 mm for the M16 nut against 2.4 mm commanded). A fifth of it per
+    // turn is the least headway that is still a screw and not a part spinning on an axle.
+    if (!options.torque_W.isZero()) options.min_advance_per_turn = 0.2 * pitch;
+    const Stopwatch clock;
+    physics::PushResult r =
+        physics::SimulatePush(m.assembly->geometry(part), X_start, statics, options);
+    log::Debug(
+        "push part {} with {} present, {} #{} (force {:.2f} {:.2f} {:.2f}{}): {} after {} "
+        "steps, {:.1f} ms, {} lookups: {}",
+        part, Count(others), what, k, push.force.x(), push.force.y(), push.force.z(),
+        push.torque.isZero() ? "" : ", screw", physics::ToString(r.status), r.steps,
+        clock.ElapsedMs(), r.sdf_lookups, r.message);
+    return r;
+  };
+  const auto near_parts = [&](const physics::PushResult& r) {
+    PartSet near = 0;
+    for (std::size_t b : r.statics_touched) near |= Bit(static_parts[b]);
+    return near;
+  };
+  const auto removed = [&](const physics::PushResult& r) {
+    return r.status == physics::PushStatus::kRemoved && !r.path_W.empty() &&
+           std::none_of(r.path_W.begin(), r.path_W.end(),
+                        [&](const Eigen::Isometry3d& X) { return m.BelowTable(part, X); });
+  };
+  const auto settled = [](const physics::PushResult& r) {
+    return r.status == physics::PushStatus::kStuck || r.status == physics::PushStatus::kStepLimit ||
+           r.status == physics::PushStatus::kForbidden ||
+           r.status == physics::PushStatus::kRemoved;  // removed below the table
+  };
+  const auto success = [&](std::vector<Eigen::Isometry3d> path, const Eigen::Vector3d& direction,
+                           const Eigen::Vector3d& then_direction) {
+    Removal removal;
+    removal.feasible = true;
+    removal.method = RemovalMethod::kPhysics;
+    removal.direction_W = direction;
+    removal.then_direction_W = then_direction;
+    removal.path_W = std::move(path);
+    removal.translation_sweeps = failure.translation_sweeps;
+    removal.simulations = failure.simulations;
+    removal.sweeps_skipped = failure.sweeps_skipped;
+    removal.simulations_skipped = failure.simulations_skipped;
+    removal.numerical_warnings = failure.numerical_warnings;
+    return removal;
+  };
+  // The single pushes that ran, kept for the chains below (only the axis forces, pushes
+  // 0 .. axes.size() - 1, start one).
+  std::vector<std::optional<physics::PushResult>> singles(pushes.size());
   std::vector<std::size_t> to_run;
   for (std::size_t k = 0; k < pushes.size(); ++k) {
     if (const auto known = memory ? memory->KnownFailure(part, num_sweeps + k, others)
@@ -512,8 +568,6 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
       to_run.push_back(k);
     }
   }
-  const std::size_t width =
-      static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
   for (std::size_t begin = 0; begin < to_run.size(); begin += width) {
     const std::size_t end = std::min(to_run.size(), begin + width);
     std::vector<physics::PushResult> results(end - begin);
@@ -522,59 +576,115 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
       break;
     }
     tbb::parallel_for(begin, end, [&](std::size_t j) {
-      const std::size_t k = to_run[j];
-      physics::PushOptions options = base;
-      options.force_W = pushes[k].force;
-      options.torque_W = pushes[k].torque;
-      // A screw push commands one turn per `pitch` of travel; a thread it could follow has a
-      // pitch of that order (2 mm for the M16 nut against 2.4 mm commanded). A fifth of it per
-      // turn is the least headway that is still a screw and not a part spinning on an axle.
-      if (!options.torque_W.isZero()) options.min_advance_per_turn = 0.2 * pitch;
-      const Stopwatch clock;
-      results[j - begin] =
-          physics::SimulatePush(m.assembly->geometry(part), X_WP, statics, options);
-      const physics::PushResult& r = results[j - begin];
-      log::Debug(
-          "push part {} with {} present, #{} (force {:.2f} {:.2f} {:.2f}{}): {} after {} "
-          "steps, {:.1f} ms, {} lookups: {}",
-          part, Count(others), k, pushes[k].force.x(), pushes[k].force.y(), pushes[k].force.z(),
-          pushes[k].torque.isZero() ? "" : ", screw", physics::ToString(r.status), r.steps,
-          clock.ElapsedMs(), r.sdf_lookups, r.message);
+      results[j - begin] = simulate(X_WP, pushes[to_run[j]], to_run[j], "push");
     });
     for (std::size_t j = begin; j < end; ++j) {
       const std::size_t k = to_run[j];
-      const physics::PushResult& r = results[j - begin];
+      physics::PushResult& r = results[j - begin];
       failure.simulations += 1;
       failure.numerical_warnings += r.numerical_warnings;
       if (r.status == physics::PushStatus::kCancelled) failure.cancelled = true;
-      const bool below_table =
-          std::any_of(r.path_W.begin(), r.path_W.end(),
-                      [&](const Eigen::Isometry3d& X) { return m.BelowTable(part, X); });
-      if (r.status == physics::PushStatus::kRemoved && !r.path_W.empty() && !below_table) {
-        Removal removal;
-        removal.feasible = true;
-        removal.method = RemovalMethod::kPhysics;
-        removal.direction_W = pushes[k].force.normalized();
-        removal.path_W = r.path_W;
-        removal.translation_sweeps = failure.translation_sweeps;
-        removal.simulations = failure.simulations;
-        removal.sweeps_skipped = failure.sweeps_skipped;
-        removal.simulations_skipped = failure.simulations_skipped;
-        removal.numerical_warnings = failure.numerical_warnings;
-        return removal;
-      }
+      if (removed(r)) return success(r.path_W, pushes[k].force.normalized(), Eigen::Vector3d::Zero());
       // Every part the failed push came near could have been what stopped it: the simulator
       // says which ones it ever looked at.
-      PartSet near = 0;
-      for (std::size_t b : r.statics_touched) near |= Bit(static_parts[b]);
+      const PartSet near = near_parts(r);
       failure.blockers |= near;
-      const bool settled = r.status == physics::PushStatus::kStuck ||
-                           r.status == physics::PushStatus::kStepLimit ||
-                           r.status == physics::PushStatus::kForbidden ||
-                           r.status == physics::PushStatus::kRemoved;  // removed below the table
-      if (memory && settled) memory->RecordFailure(part, num_sweeps + k, near);
+      if (memory && settled(r)) memory->RecordFailure(part, num_sweeps + k, near);
+      if (k < axes.size()) singles[k] = std::move(r);
     }
     if (failure.cancelled) break;
+  }
+  if (failure.cancelled || !m.options.chain_pushes ||
+      m.options.directions != DirectionSet::kInertiaAxes) {
+    return failure;
+  }
+
+  // 3. Chained pushes: a second push from where an axis force push stopped, along each push axis
+  //    but the first push's own and its reverse. An L-shaped slot needs two straight moves in
+  //    turn (along the run, then up the open leg); the diagonal push does both at once only where
+  //    the part does not tilt and wedge on the way. Chains from the diagonal pushes found nothing
+  //    more on the generated corpus and cost a third more time on its plate stacks. A chain
+  //    starts only from a push that came to rest after moving the part a real distance (a tenth
+  //    of its size), which a blocked part never does, so a state where the part cannot leave
+  //    costs little more. A chain fails for good against the parts both legs touched; a first leg
+  //    that cannot start a chain fails every chain from it against the parts it touched.
+  const double min_travel = 0.1 * m.assembly->part(part).mesh.Diagonal();
+  const std::size_t first_attempt = num_sweeps + pushes.size();
+  const std::size_t num_axes = axes.size();
+  struct Chain {
+    std::size_t first, axis;
+  };
+  std::vector<std::size_t> firsts;  // force pushes with at least one chain still unknown
+  for (std::size_t k = 0; k < num_axes; ++k) {  // the first pushes are the plain axis forces
+    for (std::size_t a = 0; a < num_axes; ++a) {
+      if (!memory || !memory->KnownFailure(part, first_attempt + k * num_axes + a, others)) {
+        firsts.push_back(k);
+        break;
+      }
+    }
+  }
+  // First legs the memory skipped above: run again (deterministic, so the same answer) when a
+  // chain from them is still unknown.
+  std::vector<std::size_t> rerun;
+  for (std::size_t k : firsts) {
+    if (!singles[k]) rerun.push_back(k);
+  }
+  for (std::size_t begin = 0; begin < rerun.size(); begin += width) {
+    const std::size_t end = std::min(rerun.size(), begin + width);
+    if (request.cancelled && request.cancelled()) return failure.cancelled = true, failure;
+    tbb::parallel_for(begin, end, [&](std::size_t j) {
+      singles[rerun[j]] = simulate(X_WP, pushes[rerun[j]], rerun[j], "first leg");
+    });
+    failure.simulations += static_cast<int>(end - begin);
+  }
+  std::vector<Chain> chains;
+  for (std::size_t k : firsts) {
+    const physics::PushResult& r = *singles[k];
+    if (r.status == physics::PushStatus::kCancelled) return failure.cancelled = true, failure;
+    const Eigen::Vector3d f = pushes[k].force.normalized();
+    const bool can_start = r.status == physics::PushStatus::kStuck && !r.path_W.empty() &&
+                           (r.path_W.back().translation() - X_WP.translation()).norm() >= min_travel;
+    for (std::size_t a = 0; a < num_axes; ++a) {
+      const std::size_t attempt = first_attempt + k * num_axes + a;
+      if (const auto known = memory ? memory->KnownFailure(part, attempt, others) : std::nullopt) {
+        failure.blockers |= *known;
+        continue;
+      }
+      if (!can_start || std::abs(axes[a].dot(f)) > 0.9) {
+        if (memory && settled(r)) memory->RecordFailure(part, attempt, near_parts(r));
+        continue;
+      }
+      chains.push_back({k, a});
+    }
+  }
+  for (std::size_t begin = 0; begin < chains.size(); begin += width) {
+    const std::size_t end = std::min(chains.size(), begin + width);
+    if (request.cancelled && request.cancelled()) return failure.cancelled = true, failure;
+    std::vector<physics::PushResult> results(end - begin);
+    tbb::parallel_for(begin, end, [&](std::size_t j) {
+      const Chain& c = chains[j];
+      results[j - begin] = simulate(singles[c.first]->path_W.back(),
+                                    {mass.volume * axes[c.axis], Eigen::Vector3d::Zero()},
+                                    c.first * num_axes + c.axis, "chain");
+    });
+    for (std::size_t j = begin; j < end; ++j) {
+      const Chain& c = chains[j];
+      const physics::PushResult& first = *singles[c.first];
+      const physics::PushResult& r = results[j - begin];
+      failure.simulations += 1;
+      failure.numerical_warnings += r.numerical_warnings;
+      if (r.status == physics::PushStatus::kCancelled) return failure.cancelled = true, failure;
+      if (removed(r)) {
+        std::vector<Eigen::Isometry3d> path = first.path_W;
+        path.insert(path.end(), r.path_W.begin() + 1, r.path_W.end());
+        return success(std::move(path), pushes[c.first].force.normalized(), axes[c.axis]);
+      }
+      const PartSet near = near_parts(first) | near_parts(r);
+      failure.blockers |= near;
+      if (memory && settled(r)) {
+        memory->RecordFailure(part, first_attempt + c.first * num_axes + c.axis, near);
+      }
+    }
   }
   return failure;
 }

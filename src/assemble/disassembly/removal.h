@@ -26,6 +26,9 @@ struct Removal {
   RemovalMethod method = RemovalMethod::kTranslation;
   std::vector<Eigen::Isometry3d> path_W;
   Eigen::Vector3d direction_W = Eigen::Vector3d::Zero();  ///< the push or sweep direction used
+  /// A chained push: the direction of the second push, made from where the first one
+  /// (direction_W) stopped. Zero for a single push or a sweep.
+  Eigen::Vector3d then_direction_W = Eigen::Vector3d::Zero();
   PartSet blockers = 0;
   int translation_sweeps = 0;  ///< work done (for statistics)
   int simulations = 0;
@@ -110,6 +113,11 @@ struct RemovalOptions {
   double clearance_relative = 0.01;
   DirectionSet directions = DirectionSet::kInertiaAxes;
   bool use_physics = true;
+  /// When every single push fails, push again from where an axis force push stopped after
+  /// moving the part a tenth of its size, along the other push axes (an L-shaped slot: along the
+  /// run, then up the open leg). Only with DirectionSet::kInertiaAxes: the world-axes baseline
+  /// never chains.
+  bool chain_pushes = true;
   int samples_per_part = 4096;
   /// The assembly stands on a table: the plane through the blueprint's lowest point, normal to
   /// up. A removal may not take the part below it by more than the penetration tolerance (its
@@ -120,7 +128,8 @@ struct RemovalOptions {
 /// The paper's removal test: a straight translation sweep along candidate directions first
 /// (most parts leave this way), then a pushed rigid-body simulation against the static parts'
 /// signed distance fields (physics::SimulatePush) with forces along the ± inertia axes and screw
-/// torques. Immutable after construction; safe to call from many threads.
+/// torques, then (RemovalOptions::chain_pushes) chains of two force pushes. Immutable after
+/// construction; safe to call from many threads.
 class PhysicsRemovalOracle : public RemovalOracle {
  public:
   PhysicsRemovalOracle(const geometry::Assembly& assembly, const RemovalOptions& options);

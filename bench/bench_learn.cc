@@ -60,11 +60,14 @@ dataset::BlueprintRecord RandomRecord(Rng& rng, std::uint32_t parts, const learn
 }
 
 void TimingTable(bool small_only) {
-  std::printf("## PAST speed (%s, %d usable CPUs, libtorch threads %s)\n\n",
-              bench::CpuModel().c_str(), bench::UsableCpus(),
-              std::getenv("OMP_NUM_THREADS") ? std::getenv("OMP_NUM_THREADS") : "all");
-  std::printf("| config | params | batch | parts/sample | forward ms | fwd+bwd+AdamW ms | CT 6 parts ms | CT 12 parts ms |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
+  learn::ConfigureTorchThreads();  // what the models below would set: OMP_NUM_THREADS, else 1
+  std::printf("## PAST speed (%s, %d usable CPUs, libtorch threads %d)\n\n",
+              bench::CpuModel().c_str(), bench::UsableCpus(), torch::get_num_threads());
+  std::printf(
+      "CT is one whole greedy sequence: the encoders once (target cloud and every part), then one "
+      "pass of the attention blocks per step; the last two columns split it for 6 parts.\n\n");
+  std::printf("| config | params | batch | parts/sample | forward ms | fwd+bwd+AdamW ms | CT 6 parts ms | CT 12 parts ms | encoders ms (6 parts) | attention ms per step (6 parts) |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string name : {"small", "paper"}) {
     if (small_only && name != "small") continue;
     const learn::PastConfig config = learn::ConfigByName(name);
@@ -112,9 +115,22 @@ void TimingTable(bool small_only) {
       for (int r = 0; r < reps; ++r) learn::GreedySequence(model, record);
       ct[s] = clock.ElapsedMs() / reps;
     }
-    std::printf("| %s | %zu | %d | %d | %.1f | %.1f | %.1f | %.1f |\n", name.c_str(),
+    // The two halves of CT: the encoders, and one step's attention blocks.
+    const dataset::BlueprintRecord record = RandomRecord(rng, parts, config);
+    const learn::PastExample whole = learn::MakeExample(record, remaining, {}, {}, config, nullptr);
+    std::vector<std::size_t> slots(parts);
+    for (int i = 0; i < parts; ++i) slots[i] = static_cast<std::size_t>(i);
+    const learn::PastModel::Encoded encoded = model.Encode(whole);
+    model.PredictSubset(encoded, slots);  // warm-up
+    Stopwatch clock;
+    for (int r = 0; r < 4 * reps; ++r) model.Encode(whole);
+    const double encode_ms = clock.ElapsedMs() / (4 * reps);
+    clock.Restart();
+    for (int r = 0; r < 4 * reps; ++r) model.PredictSubset(encoded, slots);
+    const double step_ms = clock.ElapsedMs() / (4 * reps);
+    std::printf("| %s | %zu | %d | %d | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f |\n", name.c_str(),
                 model.num_parameters(), batch, parts, forward_ms / reps, train_ms / reps, ct[0],
-                ct[1]);
+                ct[1], encode_ms, step_ms);
     std::fflush(stdout);
   }
 }

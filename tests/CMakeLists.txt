@@ -120,3 +120,11 @@ target_link_libraries(learn_test PRIVATE assemble::learn assemble_test_util GTes
 add_dependencies(learn_test assemble)
 gtest_discover_tests(learn_test PROPERTIES LABELS "unit;torch" ENVIRONMENT "OMP_NUM_THREADS=1"
   DISCOVERY_TIMEOUT 60)
+# The network's internals against plain formulas: includes the learn module's torch header, so it
+# finds Torch itself (as bench_learn does).
+find_package(Torch REQUIRED)
+add_executable(learn_network_test learn/network_test.cc)
+target_link_libraries(learn_network_test PRIVATE assemble::learn ${TORCH_LIBRARIES}
+  GTest::gtest_main)
+gtest_discover_tests(learn_network_test PROPERTIES LABELS "unit;torch"
+  ENVIRONMENT "OMP_NUM_THREADS=1" DISCOVERY_TIMEOUT 60)

@@ -34,15 +34,27 @@ EdgeConvImpl::EdgeConvImpl(int in, int out) {
 
 torch::Tensor EdgeConvImpl::forward(const torch::Tensor& x, const torch::Tensor& idx) {
   const int64_t b = x.size(0), n = x.size(1), k = idx.size(2);
-  const torch::Tensor a = neighbor(x);  // W_a x_j, per point
-  const torch::Tensor c = center(x);    // (W_b - W_a) x_i, per point
+  torch::Tensor a = neighbor(x);  // W_a x_j, per point
+  torch::Tensor c = center(x);    // (W_b - W_a) x_i, per point
   const int64_t out = a.size(2);
   const torch::Tensor base = torch::arange(b, idx.options()).view({b, 1, 1}) * n;
   const torch::Tensor flat = (idx + base).reshape({-1});
-  torch::Tensor e = a.reshape({b * n, out}).index_select(0, flat).view({b, n, k, out});
-  e = e + c.unsqueeze(2);
-  e = norm(e.reshape({-1, out})).view({b, n, k, out});
-  return torch::leaky_relu(e, 0.2).amax(2);
+  if (is_training()) {  // batch statistics over the edges: the norm needs every edge
+    torch::Tensor e = a.reshape({b * n, out}).index_select(0, flat).view({b, n, k, out});
+    e = e + c.unsqueeze(2);
+    e = norm(e.reshape({-1, out})).view({b, n, k, out});
+    return torch::leaky_relu(e, 0.2).amax(2);
+  }
+  // Inference: the norm is a fixed per-channel affine map s e + t, so it folds into both
+  // products, and since LeakyReLU is increasing and s c_i + t is the same for every neighbour,
+  // max_j LReLU(s (a_j + c_i) + t) = LReLU(max_j (s a_j) + s c_i + t): one gather and a max over
+  // the [B, N, k, out] edges instead of five passes (the same values up to rounding).
+  const torch::Tensor scale = norm->weight / torch::sqrt(norm->running_var + norm->options.eps());
+  const torch::Tensor shift = norm->bias - norm->running_mean * scale;
+  a = a * scale;
+  c = torch::addcmul(shift, c, scale);
+  const torch::Tensor m = a.reshape({b * n, out}).index_select(0, flat).view({b, n, k, out}).amax(2);
+  return torch::leaky_relu(m + c, 0.2);
 }
 
 DgcnnImpl::DgcnnImpl(const std::vector<int>& channels, int hidden, int k_) : k(k_) {
@@ -130,12 +142,22 @@ Output PastNetImpl::forward(const Batch& batch) {
   return Attend(std::move(v), std::move(u), batch.mask.logical_not());
 }
 
-Output PastNetImpl::Attend(torch::Tensor v, torch::Tensor u, const torch::Tensor& padding) {
+torch::Tensor PastNetImpl::FirstSelfAttention(const torch::Tensor& v) {
+  return self_v[0](v, v, torch::Tensor());
+}
+
+Output PastNetImpl::Attend(torch::Tensor v, torch::Tensor u, const torch::Tensor& padding,
+                           bool first_self_attention_done) {
   const int64_t h = config.hidden;
   for (int l = 0; l < config.layers; ++l) {
-    v = self_v[l](v, v, torch::Tensor());
+    if (l > 0 || !first_self_attention_done) v = self_v[l](v, v, torch::Tensor());
     u = self_u[l](u, u, padding);
-    torch::Tensor v_next = cross_v[l](v, u, padding);
+    // The last block's v̂ = Attn(U, v) feeds only the segmentation head: without it, not computed
+    // (nothing downstream reads it, so the outputs and the gradients are the same).
+    const bool last = l + 1 == config.layers;
+    torch::Tensor v_next = last && config.aux != AuxHead::kSegmentation
+                               ? v
+                               : cross_v[l](v, u, padding);
     torch::Tensor u_next = cross_u[l](u, v, torch::Tensor());
     v = std::move(v_next);
     u = std::move(u_next);
@@ -250,10 +272,15 @@ Losses ComputeLosses(const PastConfig& config, const Output& out, const Batch& b
 
 }  // namespace internal
 
-void ConfigureTorchThreads() {
+void ConfigureTorchThreads(TorchUse use) {
   static std::once_flag once;
-  std::call_once(once, [] {
-    int threads = static_cast<int>(std::thread::hardware_concurrency());
+  std::call_once(once, [use] {
+    // Inference runs one example at a time through ops of a few thousand values, where threads
+    // only add synchronisation: on this project's 2-vCPU machine two threads made the greedy
+    // sequence 2.5x slower (CT 65.6 against 26.1 ms on the real assemblies).
+    int threads = use == TorchUse::kTraining
+                      ? static_cast<int>(std::thread::hardware_concurrency())
+                      : 1;
     if (const char* env = std::getenv("OMP_NUM_THREADS")) threads = std::atoi(env);
     torch::set_num_threads(std::max(1, threads));
   });
@@ -368,7 +395,8 @@ std::vector<PastPrediction> PastModel::Predict(const std::vector<const PastExamp
 }
 
 struct PastModel::Encoded::Data {
-  torch::Tensor v;       // [1, N_t, h]
+  torch::Tensor v;       // [1, N_t, h]: the target's features after the first self-attention,
+                         // which does not depend on the remaining parts
   torch::Tensor pooled;  // [P, h]
 };
 PastModel::Encoded::Encoded() = default;
@@ -383,7 +411,7 @@ PastModel::Encoded PastModel::Encode(const PastExample& example) const {
   auto [v, pooled] = net->Encode(internal::MakeBatch({&example}));
   Encoded encoded;
   encoded.data = std::make_unique<Encoded::Data>();
-  encoded.data->v = std::move(v);
+  encoded.data->v = net->config.layers > 0 ? net->FirstSelfAttention(v) : std::move(v);
   encoded.data->pooled = std::move(pooled);
   return encoded;
 }
@@ -402,8 +430,10 @@ PastPrediction PastModel::PredictSubset(const Encoded& encoded,
   }
   const torch::Tensor u =
       encoded.data->pooled.index_select(0, torch::tensor(index, torch::kLong)).unsqueeze(0);
-  const internal::Output out = net->Attend(
-      encoded.data->v, u, torch::zeros({1, static_cast<int64_t>(slots.size())}, torch::kBool));
+  const internal::Output out =
+      net->Attend(encoded.data->v, u,
+                  torch::zeros({1, static_cast<int64_t>(slots.size())}, torch::kBool),
+                  /*first_self_attention_done=*/true);
   const torch::Tensor prob = torch::sigmoid(out.logits).contiguous();
   PastPrediction p;
   p.probability.assign(prob.data_ptr<float>(), prob.data_ptr<float>() + prob.numel());

@@ -82,7 +82,12 @@ struct PastNetImpl : torch::nn::Module {
   /// The encoders: v [B, N_t, h] and the pooled part features [R, h].
   std::pair<torch::Tensor, torch::Tensor> Encode(const Batch& batch);
   /// Attention blocks and heads on v [B, N_t, h] and u [B, P, h] with padding [B, P] (true = pad).
-  Output Attend(torch::Tensor v, torch::Tensor u, const torch::Tensor& padding);
+  /// `first_self_attention_done`: v already went through FirstSelfAttention (which depends on
+  /// the target alone, so a greedy sequence computes it once for all its steps).
+  Output Attend(torch::Tensor v, torch::Tensor u, const torch::Tensor& padding,
+                bool first_self_attention_done = false);
+  /// The first block's v = Attn(v, v). Needs at least one layer.
+  torch::Tensor FirstSelfAttention(const torch::Tensor& v);
   PastConfig config;
   Dgcnn target_encoder{nullptr}, part_encoder{nullptr};
   std::vector<AttentionBlock> self_v, self_u, cross_v, cross_u;
@@ -112,7 +117,9 @@ struct PastModel::Impl {
   std::string provenance;
 };
 
-/// Sets libtorch's thread count once per process (OMP_NUM_THREADS, else every core).
-void ConfigureTorchThreads();
+enum class TorchUse { kInference, kTraining };
+/// Sets libtorch's thread count once per process, on the first call: OMP_NUM_THREADS when set,
+/// else every core for training and one thread for inference.
+void ConfigureTorchThreads(TorchUse use = TorchUse::kInference);
 
 }  // namespace assemble::learn

@@ -104,6 +104,7 @@ double OneCycleLr(const TrainOptions& o, std::int64_t step, std::int64_t total_s
 TrainResult Train(const TrainData& data, const TrainOptions& options,
                   const std::filesystem::path& outdir) {
   ASSEMBLE_THROW_UNLESS(data.records != nullptr, "Train: no records");
+  ConfigureTorchThreads(TorchUse::kTraining);  // before any model sets it for inference
   ValidateConfig(options.config, "training configuration");
   ASSEMBLE_INPUT_UNLESS(options.epochs >= 1 && options.epochs <= 100000, "epochs {} out of range",
                         options.epochs);

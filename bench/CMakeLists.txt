@@ -75,7 +75,11 @@ if(ASSEMBLE_BUILD_TESTS)
   # A bad command line is refused with CLI11's message and exit 2 (not an uncaught exception).
   add_test(NAME bench_plan_bad_command_line
            COMMAND sh -c "\"$<TARGET_FILE:bench_plan>\" --time-limit soon; test \$? -eq 2")
-  set_tests_properties(bench_plan_bad_command_line PROPERTIES LABELS bench)
+  # So is a hidden per-row value typed by hand that is not a number.
+  add_test(NAME bench_motion_bad_row_value
+           COMMAND sh -c "\"$<TARGET_FILE:bench_motion>\" --row x 1 -3; test \$? -eq 2")
+  set_tests_properties(bench_plan_bad_command_line bench_motion_bad_row_value PROPERTIES
+                       LABELS bench)
   set_tests_properties(bench_motion_smoke bench_plan_smoke bench_generate_smoke PROPERTIES LABELS bench)
   set_tests_properties(bench_geometry_smoke bench_load_smoke bench_disassembly_smoke
                        bench_contact_smoke PROPERTIES LABELS bench)

@@ -143,7 +143,8 @@ int Main(int argc, char** argv) {
   std::vector<std::string> row;  // FOLDER TIME_LIMIT SAMPLES: one assembly in this process
   app.add_option("--assembly", row, "One assembly in this process")->expected(3)->group("");
   if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
-  if (!row.empty()) return MeasureAssembly(row[0], std::stod(row[1]), std::stoul(row[2]));
+  if (!row.empty()) return MeasureAssembly(row[0], RowNumber(row[1], "--assembly time limit"),
+                                          RowInteger(row[2], "--assembly samples"));
   if (args.folders.empty()) args.folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   const double time_limit = args.time_limit;
   const std::vector<fs::path>& folders = args.folders;

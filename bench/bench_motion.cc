@@ -112,7 +112,8 @@ int Main(int argc, char** argv) {
   app.add_option("--seed", seed, "Seed of the motion planner")->capture_default_str();
   if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
   if (!args.row.empty()) {
-    return MeasureRow(args.row[0], std::stod(args.row[1]), std::stoull(args.row[2]));
+    return MeasureRow(args.row[0], RowNumber(args.row[1], "--row time limit"),
+                      RowInteger(args.row[2], "--row seed"));
   }
   if (args.folders.empty()) args.folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   const double time_limit = args.time_limit;

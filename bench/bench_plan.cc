@@ -69,7 +69,7 @@ int Main(int argc, char** argv) {
   TableArgs args;
   AddTableArgs(app, &args, 2);
   if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
-  if (!args.row.empty()) return MeasureRow(args.row[0], std::stod(args.row[1]));
+  if (!args.row.empty()) return MeasureRow(args.row[0], RowNumber(args.row[1], "--row time limit"));
   if (args.folders.empty()) args.folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   const double time_limit = args.time_limit;
   const std::vector<fs::path>& folders = args.folders;

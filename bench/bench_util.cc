@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -119,6 +121,29 @@ std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   return std::nullopt;
+}
+
+double RowNumber(const std::string& text, const char* what) {
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE ||
+      !std::isfinite(value)) {
+    std::fprintf(stderr, "%s: expected a number, got '%s'\n", what, text.c_str());
+    std::exit(2);
+  }
+  return value;
+}
+
+std::uint64_t RowInteger(const std::string& text, const char* what) {
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long value = std::strtoull(text.c_str(), &end, 10);
+  if (text.empty() || text[0] == '-' || end != text.c_str() + text.size() || errno == ERANGE) {
+    std::fprintf(stderr, "%s: expected a whole number, got '%s'\n", what, text.c_str());
+    std::exit(2);
+  }
+  return value;
 }
 
 }  // namespace assemble::bench

@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -41,5 +42,10 @@ void AddTableArgs(CLI::App& app, TableArgs* args, int row_values);
 /// Parses the command line. nullopt: go on; else the exit code to return at once (0 after
 /// --help, 2 for a bad command line, with CLI11's message on stderr).
 std::optional<int> ParseCommandLine(CLI::App& app, int argc, char** argv);
+/// One value of the hidden `--row` / `--assembly` lists as a finite number; a value typed by hand
+/// that is not one ends the process with exit 2 and a one-line message naming `what`.
+double RowNumber(const std::string& text, const char* what);
+/// The same for a whole number of 0 or more (seeds and counts: every 64-bit value exact).
+std::uint64_t RowInteger(const std::string& text, const char* what);
 
 }  // namespace assemble::bench

@@ -82,7 +82,9 @@ int Main(int argc, char** argv) {
   TableArgs args;
   AddTableArgs(app, &args, 3);
   if (const auto code = ParseCommandLine(app, argc, argv)) return *code;
-  if (!args.row.empty()) return MeasureRow(args.row[0], args.row[1], RowNumber(args.row[2], "--row time limit"));
+  if (!args.row.empty()) {
+    return MeasureRow(args.row[0], args.row[1], RowNumber(args.row[2], "--row time limit"));
+  }
   if (args.folders.empty()) args.folders = io::FindAssemblyFolders(ASSEMBLE_ASSEMBLIES_DIR);
   const double time_limit = args.time_limit;
   const std::vector<fs::path>& folders = args.folders;

@@ -66,7 +66,9 @@ void TimingTable(bool small_only) {
   std::printf(
       "CT is one whole greedy sequence: the encoders once (target cloud and every part), then one "
       "pass of the attention blocks per step; the last two columns split it for 6 parts.\n\n");
-  std::printf("| config | params | batch | parts/sample | forward ms | fwd+bwd+AdamW ms | CT 6 parts ms | CT 12 parts ms | encoders ms (6 parts) | attention ms per step (6 parts) |\n");
+  std::printf(
+      "| config | params | batch | parts/sample | forward ms | fwd+bwd+AdamW ms | CT 6 parts ms | "
+      "CT 12 parts ms | encoders ms (6 parts) | attention ms per step (6 parts) |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string name : {"small", "paper"}) {
     if (small_only && name != "small") continue;

@@ -121,7 +121,8 @@ TEST(ChainedPushTest, LSlotBarNeedsASecondPushFromWhereTheFirstStopped) {
     EXPECT_GT(bar_bottom, frame_top);
     // The same answer when the attempts are remembered, and again from the memory alone.
     disassembly::AttemptMemory memory(assembly.num_parts());
-    disassembly::RemovalRequest request{bar, others, disassembly::RemovalEffort::kFull, {}, &memory};
+    disassembly::RemovalRequest request{bar, others, disassembly::RemovalEffort::kFull, {},
+                                        &memory};
     const disassembly::Removal first = oracle.TryRemove(request);
     ASSERT_TRUE(first.feasible);
     EXPECT_EQ(first.path_W.size(), r.path_W.size());

@@ -500,8 +500,7 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
     base.forbidden = [&m, part](const Eigen::Isometry3d& X) { return m.BelowTable(part, X); };
   }
   // Pushes run in parallel batches of the machine's width, in a fixed order; the first success
-  // in that order wins, and later batches are not run. Pushes the memory knows to fail are left
-  // out; they could not have been the first success.
+  // in that order wins, and later batches are not run.
   const std::size_t width =
       static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
   // One simulated push (a single one, or a chain's second leg from where the first stopped).
@@ -555,9 +554,13 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
     removal.numerical_warnings = failure.numerical_warnings;
     return removal;
   };
-  // The single pushes that ran, kept for the chains below (only the axis forces, pushes
-  // 0 .. axes.size() - 1, start one).
-  std::vector<std::optional<physics::PushResult>> singles(pushes.size());
+  const auto cancelled_failure = [&failure] {
+    failure.cancelled = true;
+    return failure;
+  };
+  // The axis force pushes (pushes 0 .. axes.size() - 1) that ran, kept for the chains below.
+  std::vector<std::optional<physics::PushResult>> singles(axes.size());
+  // Pushes the memory knows to fail are left out; they could not have been the first success.
   std::vector<std::size_t> to_run;
   for (std::size_t k = 0; k < pushes.size(); ++k) {
     if (const auto known = memory ? memory->KnownFailure(part, num_sweeps + k, others)
@@ -584,7 +587,9 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
       failure.simulations += 1;
       failure.numerical_warnings += r.numerical_warnings;
       if (r.status == physics::PushStatus::kCancelled) failure.cancelled = true;
-      if (removed(r)) return success(r.path_W, pushes[k].force.normalized(), Eigen::Vector3d::Zero());
+      if (removed(r)) {
+        return success(r.path_W, pushes[k].force.normalized(), Eigen::Vector3d::Zero());
+      }
       // Every part the failed push came near could have been what stopped it: the simulator
       // says which ones it ever looked at.
       const PartSet near = near_parts(r);
@@ -602,8 +607,8 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   // 3. Chained pushes: a second push from where an axis force push stopped, along each push axis
   //    but the first push's own and its reverse. An L-shaped slot needs two straight moves in
   //    turn (along the run, then up the open leg); the diagonal push does both at once only where
-  //    the part does not tilt and wedge on the way. Chains from the diagonal pushes found nothing
-  //    more on the generated corpus and cost a third more time on its plate stacks. A chain
+  //    the part does not tilt and wedge on the way. Chains from the diagonal pushes too found
+  //    nothing more on 105 corpus blueprints and cost 34 % more CPU time there. A chain
   //    starts only from a push that came to rest after moving the part a real distance (a tenth
   //    of its size), which a blocked part never does, so a state where the part cannot leave
   //    costs little more. A chain fails for good against the parts both legs touched; a first leg
@@ -614,7 +619,7 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   struct Chain {
     std::size_t first, axis;
   };
-  std::vector<std::size_t> firsts;  // force pushes with at least one chain still unknown
+  std::vector<std::size_t> firsts;  // axis pushes with at least one chain still unknown
   for (std::size_t k = 0; k < num_axes; ++k) {  // the first pushes are the plain axis forces
     for (std::size_t a = 0; a < num_axes; ++a) {
       if (!memory || !memory->KnownFailure(part, first_attempt + k * num_axes + a, others)) {
@@ -631,7 +636,7 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   }
   for (std::size_t begin = 0; begin < rerun.size(); begin += width) {
     const std::size_t end = std::min(rerun.size(), begin + width);
-    if (request.cancelled && request.cancelled()) return failure.cancelled = true, failure;
+    if (request.cancelled && request.cancelled()) return cancelled_failure();
     tbb::parallel_for(begin, end, [&](std::size_t j) {
       singles[rerun[j]] = simulate(X_WP, pushes[rerun[j]], rerun[j], "first leg");
     });
@@ -640,10 +645,11 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   std::vector<Chain> chains;
   for (std::size_t k : firsts) {
     const physics::PushResult& r = *singles[k];
-    if (r.status == physics::PushStatus::kCancelled) return failure.cancelled = true, failure;
+    if (r.status == physics::PushStatus::kCancelled) return cancelled_failure();
     const Eigen::Vector3d f = pushes[k].force.normalized();
-    const bool can_start = r.status == physics::PushStatus::kStuck && !r.path_W.empty() &&
-                           (r.path_W.back().translation() - X_WP.translation()).norm() >= min_travel;
+    const bool can_start =
+        r.status == physics::PushStatus::kStuck && !r.path_W.empty() &&
+        (r.path_W.back().translation() - X_WP.translation()).norm() >= min_travel;
     for (std::size_t a = 0; a < num_axes; ++a) {
       const std::size_t attempt = first_attempt + k * num_axes + a;
       if (const auto known = memory ? memory->KnownFailure(part, attempt, others) : std::nullopt) {
@@ -659,7 +665,7 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   }
   for (std::size_t begin = 0; begin < chains.size(); begin += width) {
     const std::size_t end = std::min(chains.size(), begin + width);
-    if (request.cancelled && request.cancelled()) return failure.cancelled = true, failure;
+    if (request.cancelled && request.cancelled()) return cancelled_failure();
     std::vector<physics::PushResult> results(end - begin);
     tbb::parallel_for(begin, end, [&](std::size_t j) {
       const Chain& c = chains[j];
@@ -673,7 +679,7 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
       const physics::PushResult& r = results[j - begin];
       failure.simulations += 1;
       failure.numerical_warnings += r.numerical_warnings;
-      if (r.status == physics::PushStatus::kCancelled) return failure.cancelled = true, failure;
+      if (r.status == physics::PushStatus::kCancelled) return cancelled_failure();
       if (removed(r)) {
         std::vector<Eigen::Isometry3d> path = first.path_W;
         path.insert(path.end(), r.path_W.begin() + 1, r.path_W.end());

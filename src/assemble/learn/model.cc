@@ -53,7 +53,8 @@ torch::Tensor EdgeConvImpl::forward(const torch::Tensor& x, const torch::Tensor&
   const torch::Tensor shift = norm->bias - norm->running_mean * scale;
   a = a * scale;
   c = torch::addcmul(shift, c, scale);
-  const torch::Tensor m = a.reshape({b * n, out}).index_select(0, flat).view({b, n, k, out}).amax(2);
+  const torch::Tensor m =
+      a.reshape({b * n, out}).index_select(0, flat).view({b, n, k, out}).amax(2);
   return torch::leaky_relu(m + c, 0.2);
 }
 

@@ -14,6 +14,11 @@ option(ASSEMBLE_SANITIZE "Build with -fsanitize=address,undefined" OFF)
 option(ASSEMBLE_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(ASSEMBLE_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(ASSEMBLE_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# The learned sequencer (PAST) is the only part that needs libtorch. OFF builds everything else;
+# `assemble` then says in one line that train, eval and --sequencer past need assemble-learn. CI's
+# sanitizer build turns it off: libtorch is not built with the sanitizers, and it saves 12
+# translation units there.
+option(ASSEMBLE_BUILD_LEARN "Build the learned sequencer (PAST, libtorch): assemble-learn" ON)
 set(ASSEMBLE_ASSEMBLIES_DIR "${PROJECT_SOURCE_DIR}/../shared/assemblies" CACHE PATH
     "Folder of real benchmark assemblies used by the slow tests and the benchmarks")
 

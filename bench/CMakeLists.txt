@@ -85,15 +85,17 @@ if(ASSEMBLE_BUILD_TESTS)
                        bench_contact_smoke PROPERTIES LABELS bench)
 endif()
 
-# bench_learn: PAST forward / backward ms per batch and CT for the small and paper configurations;
-# --train-demo trains and evaluates the small one on synthetic primitive assemblies. It uses the
-# learn module's internal torch header, so it finds Torch itself.
-find_package(Torch REQUIRED)
-add_executable(bench_learn bench_learn.cc)
-target_link_libraries(bench_learn PRIVATE assemble::learn assemble_bench_util ${TORCH_LIBRARIES}
-  assemble_build_flags)
-set_target_properties(bench_learn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
-if(ASSEMBLE_BUILD_TESTS)
-  add_test(NAME bench_learn_smoke COMMAND bench_learn --small)
-  set_tests_properties(bench_learn_smoke PROPERTIES LABELS bench ENVIRONMENT OMP_NUM_THREADS=1)
+if(ASSEMBLE_BUILD_LEARN)
+  # bench_learn: PAST forward / backward ms per batch and CT for the small and paper configurations;
+  # --train-demo trains and evaluates the small one on synthetic primitive assemblies. It uses the
+  # learn module's internal torch header, so it finds Torch itself.
+  find_package(Torch REQUIRED)
+  add_executable(bench_learn bench_learn.cc)
+  target_link_libraries(bench_learn PRIVATE assemble::learn assemble_bench_util ${TORCH_LIBRARIES}
+    assemble_build_flags)
+  set_target_properties(bench_learn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+  if(ASSEMBLE_BUILD_TESTS)
+    add_test(NAME bench_learn_smoke COMMAND bench_learn --small)
+    set_tests_properties(bench_learn_smoke PROPERTIES LABELS bench ENVIRONMENT OMP_NUM_THREADS=1)
+  endif()
 endif()

@@ -1,9 +1,33 @@
-# assemble_add_test(NAME SOURCES ... LABELS ...): one GoogleTest executable, tests discovered.
+# gtest_discover_tests flattens a list given as one property value ("unit;torch" reaches ctest as
+# LABELS unit torch: the label torch was lost), so a test with several labels repeats the
+# property, which ctest adds up: LABELS unit LABELS torch.
+function(assemble_label_properties out)
+  set(properties "")
+  foreach(label IN LISTS ARGN)
+    list(APPEND properties LABELS ${label})
+  endforeach()
+  set(${out} ${properties} PARENT_SCOPE)
+endfunction()
+
+# assemble_add_test(NAME SOURCES ... LABELS ... [HEAVY filter]): one GoogleTest executable, tests
+# discovered. The tests matching the gtest filter HEAVY also get the label `heavy`: unit tests
+# that run the same code as their neighbours on many more inputs (a whole corpus, every state of
+# a graph twice). They take seconds here but 10 to 20 times longer under the sanitizers, so CI's
+# sanitizer run leaves them out (`-LE 'torch|heavy'`).
 function(assemble_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LABELS;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "HEAVY" "SOURCES;LABELS;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} assemble_test_util GTest::gtest_main)
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+  assemble_label_properties(labels ${ARG_LABELS})
+  if(ARG_HEAVY)
+    assemble_label_properties(heavy_labels ${ARG_LABELS} heavy)
+    gtest_discover_tests(${name} TEST_FILTER "-${ARG_HEAVY}" PROPERTIES ${labels}
+      DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} TEST_FILTER "${ARG_HEAVY}" PROPERTIES ${heavy_labels}
+      DISCOVERY_TIMEOUT 60)
+  else()
+    gtest_discover_tests(${name} PROPERTIES ${labels} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 add_library(assemble_test_util STATIC test_util.cc)
@@ -30,13 +54,15 @@ assemble_add_test(io_test
   LABELS unit DEPS assemble::io)
 assemble_add_test(cli_test SOURCES cli/cli_test.cc LABELS unit DEPS assemble::io)
 add_dependencies(cli_test assemble)
+target_compile_definitions(cli_test PRIVATE ASSEMBLE_HAS_LEARN=$<BOOL:${ASSEMBLE_BUILD_LEARN}>)
 assemble_add_test(real_assemblies_test SOURCES io/real_assemblies_test.cc LABELS slow
   DEPS assemble::io)
 assemble_add_test(physics_test SOURCES physics/push_simulator_test.cc LABELS unit DEPS assemble::physics)
 assemble_add_test(physics_slow_test SOURCES physics/push_simulator_slow_test.cc LABELS slow
   DEPS assemble::physics assemble::io)
 assemble_add_test(disassembly_test SOURCES disassembly/planner_test.cc LABELS unit
-  DEPS assemble::disassembly)
+  DEPS assemble::disassembly
+  HEAVY "DisassemblyTest.RememberedAttemptsGiveTheSameGraphWithFewerSimulations")
 assemble_add_test(real_disassembly_test SOURCES disassembly/real_assemblies_disassembly_test.cc
   LABELS slow DEPS assemble::disassembly assemble::io)
 assemble_add_test(contact_test
@@ -109,22 +135,25 @@ gtest_discover_tests(dataset_cli_test TEST_FILTER "DatasetCliTest.*" PROPERTIES 
 gtest_discover_tests(dataset_cli_test TEST_FILTER "DatasetCliSlowTest.*" PROPERTIES LABELS slow
   DISCOVERY_TIMEOUT 60)
 assemble_add_test(generate_test SOURCES generate/generator_test.cc LABELS unit
-  DEPS assemble::generate assemble::io nlohmann_json::nlohmann_json TBB::tbb)
+  DEPS assemble::generate assemble::io nlohmann_json::nlohmann_json TBB::tbb
+  HEAVY "GeneratorTest.PartCountsSpreadFromTwoToAboutTwenty:GeneratorTest.APartBudgetCapsThePartCount:GeneratorTest.CorpusIsTheSameOnOneThreadOrMany")
 add_dependencies(generate_test assemble)
 assemble_add_test(generate_planner_test SOURCES generate/generate_planner_test.cc LABELS slow
   DEPS assemble::generate assemble::dataset assemble::io)
-# PAST (libtorch): model shapes and masking, k-NN, features, training, resume, evaluation. One
-# OpenMP thread: on a loaded 2-core machine two spinning threads made these tests 30x slower.
-add_executable(learn_test learn/learn_test.cc)
-target_link_libraries(learn_test PRIVATE assemble::learn assemble_test_util GTest::gtest_main)
-add_dependencies(learn_test assemble)
-gtest_discover_tests(learn_test PROPERTIES LABELS "unit;torch" ENVIRONMENT "OMP_NUM_THREADS=1"
-  DISCOVERY_TIMEOUT 60)
-# The network's internals against plain formulas: includes the learn module's torch header, so it
-# finds Torch itself (as bench_learn does).
-find_package(Torch REQUIRED)
-add_executable(learn_network_test learn/network_test.cc)
-target_link_libraries(learn_network_test PRIVATE assemble::learn ${TORCH_LIBRARIES}
-  GTest::gtest_main)
-gtest_discover_tests(learn_network_test PROPERTIES LABELS "unit;torch"
-  ENVIRONMENT "OMP_NUM_THREADS=1" DISCOVERY_TIMEOUT 60)
+if(ASSEMBLE_BUILD_LEARN)
+  # PAST (libtorch): model shapes and masking, k-NN, features, training, resume, evaluation. One
+  # OpenMP thread: on a loaded 2-core machine two spinning threads made these tests 30x slower.
+  add_executable(learn_test learn/learn_test.cc)
+  target_link_libraries(learn_test PRIVATE assemble::learn assemble_test_util GTest::gtest_main)
+  add_dependencies(learn_test assemble)
+  gtest_discover_tests(learn_test PROPERTIES LABELS unit LABELS torch ENVIRONMENT "OMP_NUM_THREADS=1"
+    DISCOVERY_TIMEOUT 60)
+  # The network's internals against plain formulas: includes the learn module's torch header, so it
+  # finds Torch itself (as bench_learn does).
+  find_package(Torch REQUIRED)
+  add_executable(learn_network_test learn/network_test.cc)
+  target_link_libraries(learn_network_test PRIVATE assemble::learn ${TORCH_LIBRARIES}
+    GTest::gtest_main)
+  gtest_discover_tests(learn_network_test PROPERTIES LABELS unit LABELS torch
+    ENVIRONMENT "OMP_NUM_THREADS=1" DISCOVERY_TIMEOUT 60)
+endif()

@@ -32,11 +32,15 @@ TEST(CliTest, InspectTheBundledExample) {
 }
 
 // train, eval and plan --sequencer past run in assemble-learn (assemble carries no libtorch).
+// A build configured with ASSEMBLE_BUILD_LEARN=OFF (CI's sanitizer build) has no assemble-learn:
+// there only the missing-binary half applies.
 TEST(CliTest, LearnedVerbsRunInTheLearnBinary) {
-  const CommandResult help = RunCommand(Assemble("train --help"));
-  EXPECT_EQ(help.exit_code, 0) << help.err;
-  EXPECT_NE(help.out.find("Usage: assemble train"), std::string::npos) << help.out;
-  EXPECT_NE(help.out.find("--epochs"), std::string::npos) << help.out;  // the real options
+  if (ASSEMBLE_HAS_LEARN) {
+    const CommandResult help = RunCommand(Assemble("train --help"));
+    EXPECT_EQ(help.exit_code, 0) << help.err;
+    EXPECT_NE(help.out.find("Usage: assemble train"), std::string::npos) << help.out;
+    EXPECT_NE(help.out.find("--epochs"), std::string::npos) << help.out;  // the real options
+  }
   // Without assemble-learn beside it: one clear line, exit 2.
   TempDir dir;
   std::filesystem::copy_file(ASSEMBLE_BINARY, dir / "assemble");

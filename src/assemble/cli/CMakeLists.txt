@@ -15,10 +15,12 @@ target_compile_definitions(assemble PRIVATE ASSEMBLE_SOURCE_DIR="${PROJECT_SOURC
   ASSEMBLE_LEARN_IN_PROCESS=0)
 set_target_properties(assemble PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
-add_executable(assemble-learn main.cc plan_command.cc learn_command.cc)
-target_link_libraries(assemble-learn PRIVATE assemble_cli_verbs assemble::learn)
-target_compile_definitions(assemble-learn PRIVATE ASSEMBLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  ASSEMBLE_LEARN_IN_PROCESS=1)
-set_target_properties(assemble-learn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-# `assemble` runs assemble-learn for the learned verbs: build it whenever assemble is built.
-add_dependencies(assemble assemble-learn)
+if(ASSEMBLE_BUILD_LEARN)
+  add_executable(assemble-learn main.cc plan_command.cc learn_command.cc)
+  target_link_libraries(assemble-learn PRIVATE assemble_cli_verbs assemble::learn)
+  target_compile_definitions(assemble-learn PRIVATE ASSEMBLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    ASSEMBLE_LEARN_IN_PROCESS=1)
+  set_target_properties(assemble-learn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+  # `assemble` runs assemble-learn for the learned verbs: build it whenever assemble is built.
+  add_dependencies(assemble assemble-learn)
+endif()

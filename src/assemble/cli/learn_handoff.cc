@@ -31,7 +31,8 @@ int RunInLearnBinary() {
   ::execv(learn.c_str(), argv.data());
   std::fprintf(stderr,
                "error: %s: cannot run the learned-sequencer binary (%s); it is built beside "
-               "assemble as the target assemble-learn\n",
+               "assemble as the target assemble-learn (CMake option ASSEMBLE_BUILD_LEARN, on by "
+               "default)\n",
                learn.c_str(), std::strerror(errno));
   return kExitBadInput;
 }

@@ -62,6 +62,30 @@ TEST(AssemblyTest, CachesAreBuiltOnceAndSharedAcrossThreads) {
   EXPECT_EQ(assembly.geometry(0).samples().size(), 1024u);
 }
 
+// Penetration depths along a path ask for the same uniform samples at every pose: they are drawn
+// once per (count, seed), are the sampler's own points, and stay put while other sets are added.
+TEST(AssemblyTest, UniformSamplesAreDrawnOncePerCountAndSeed) {
+  const Assembly assembly = TwoBoxes(1.0);
+  const PartGeometry& g = assembly.geometry(0);
+  std::vector<const std::vector<Eigen::Vector3d>*> seen(4);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] { seen[t] = &g.uniform_samples(512, 11); });
+  }
+  for (std::thread& t : threads) t.join();
+  for (int t = 1; t < 4; ++t) EXPECT_EQ(seen[t], seen[0]);
+  const SurfaceSamples direct = SampleSurfaceUniform(g.part().mesh, 512, 11);
+  ASSERT_EQ(seen[0]->size(), 512u);
+  for (std::size_t i = 0; i < direct.points.size(); ++i) {
+    EXPECT_EQ((*seen[0])[i], direct.points[i]) << i;
+  }
+  const std::vector<Eigen::Vector3d>& other_seed = g.uniform_samples(512, 12);
+  const std::vector<Eigen::Vector3d>& other_count = g.uniform_samples(64, 11);
+  EXPECT_NE(other_seed, *seen[0]);
+  EXPECT_EQ(other_count.size(), 64u);
+  EXPECT_EQ(&g.uniform_samples(512, 11), seen[0]);  // still the first set's storage
+}
+
 TEST(PenetrationTest, TouchingBoxesDoNotOverlap) {
   const Assembly assembly = TwoBoxes(1.0);
   const double depth = PenetrationDepth(assembly.geometry(0), assembly.part(0).X_WP,

@@ -62,6 +62,48 @@ TEST(SdfTest, GradientPointsOutwardWithUnitLength) {
   }
 }
 
+// The field is stored in OpenVDB leaves of 8³ voxels, and a lookup whose cell straddles two
+// leaves reads its corners from both: the interpolant must still be one continuous function. Along
+// lines through the band, a tenth of a voxel apart, it must not jump (where a line crosses a leaf
+// boundary, every 8 voxels) and its gradient must match finite differences.
+TEST(SdfTest, InterpolantIsContinuousAcrossLeafBoundaries) {
+  const TriangleMesh cylinder = MakeCylinder(1.0, 2.0, 96);
+  SdfOptions options;
+  options.voxel_size = 0.02;
+  options.exterior_band_voxels = 4;
+  const auto field = SignedDistanceField::Build(cylinder, options, nullptr);
+  const SignedDistanceField::Query query(*field);
+  const double h = options.voxel_size;
+  int compared = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const Eigen::Vector3d e = Eigen::Vector3d::Unit(axis);
+    // Lines along the axis through points near the side wall (x, y lines) or the caps (z line).
+    const Eigen::Vector3d start = axis == 2 ? Eigen::Vector3d(0.313, 0.271, 0.9)
+                                            : Eigen::Vector3d(0.013, 0.017, 0.357) - 1.05 * e +
+                                                  0.0071 * Eigen::Vector3d::Unit((axis + 1) % 3);
+    const double length = axis == 2 ? 0.2 : 0.15;
+    SdfSample previous = query.Evaluate(start);
+    for (double s = 0.1 * h; s <= length; s += 0.1 * h) {
+      const Eigen::Vector3d p = start + s * e;
+      const SdfSample sample = query.Evaluate(p);
+      if (!sample.in_band || !previous.in_band) {
+        previous = sample;
+        continue;
+      }
+      ++compared;
+      const double slope = std::max(std::abs(sample.gradient[axis]), std::abs(previous.gradient[axis]));
+      EXPECT_LE(std::abs(sample.distance - previous.distance), 0.1 * h * slope * 1.01 + 1e-7)
+          << "jump at " << p.transpose();
+      const double eps = 1e-4 * h;
+      const double fd =
+          (query.Evaluate(p + eps * e).distance - query.Evaluate(p - eps * e).distance) / (2 * eps);
+      EXPECT_NEAR(fd, sample.gradient[axis], 1e-3) << p.transpose();
+      previous = sample;
+    }
+  }
+  EXPECT_GT(compared, 120);
+}
+
 TEST(SdfTest, DefaultVoxelIsRelativeToSize) {
   const TriangleMesh box = MakeBox({300, 400, 0.1});  // diagonal 500.00001
   const auto field = SignedDistanceField::Build(box, SdfOptions{}, nullptr);

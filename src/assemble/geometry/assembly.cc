@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <map>
 #include <mutex>
 
 #include <tbb/task_arena.h>
@@ -54,6 +55,9 @@ struct PartGeometry::Cache {
   std::unique_ptr<CollisionMesh> collision;
   std::shared_ptr<const SignedDistanceField> sdf;
   SurfaceSamples samples;
+  std::mutex uniform_mutex;
+  // Node-based: references handed out stay valid while others are added.
+  std::map<std::pair<std::size_t, std::uint64_t>, std::vector<Eigen::Vector3d>> uniform;
   mutable std::mutex warnings_mutex;
   std::vector<std::string> warnings;
   void AddWarnings(const std::vector<std::string>& more) {
@@ -97,6 +101,20 @@ const SurfaceSamples& PartGeometry::samples() const {
   std::call_once(cache_->samples_once,
                  [this] { cache_->samples = SampleSurfaceEven(part_.mesh, 1024, /*seed=*/0); });
   return cache_->samples;
+}
+
+const std::vector<Eigen::Vector3d>& PartGeometry::uniform_samples(std::size_t count,
+                                                                std::uint64_t seed) const {
+  const auto key = std::make_pair(count, seed);
+  {
+    const std::lock_guard lock(cache_->uniform_mutex);
+    if (auto it = cache_->uniform.find(key); it != cache_->uniform.end()) return it->second;
+  }
+  // Drawn outside the lock; when two threads draw the same set, the first stored wins (they are
+  // identical: the sampler is deterministic for a seed).
+  std::vector<Eigen::Vector3d> points = SampleSurfaceUniform(part_.mesh, count, seed).points;
+  const std::lock_guard lock(cache_->uniform_mutex);
+  return cache_->uniform.emplace(key, std::move(points)).first->second;
 }
 
 std::vector<std::string> PartGeometry::warnings() const {

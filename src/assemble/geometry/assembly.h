@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -49,6 +50,11 @@ class PartGeometry {
   const SignedDistanceField& sdf() const;
   /// 1024 evenly spread surface samples (seed 0), in the part frame.
   const SurfaceSamples& samples() const;
+  /// `count` area-uniform surface points for `seed` (SampleSurfaceUniform), in the part frame.
+  /// Kept per (count, seed): penetration depths sample the same points at every pose of a path,
+  /// and drawing them anew cost a pass over every face each time (a fifth of the nut and bolt's
+  /// plan). Thread-safe.
+  const std::vector<Eigen::Vector3d>& uniform_samples(std::size_t count, std::uint64_t seed) const;
   /// Warnings produced while building derived data (mass fallback, SDF repair).
   std::vector<std::string> warnings() const;
 

@@ -24,8 +24,7 @@ double OneWay(const PartGeometry& mover, const Eigen::Isometry3d& X_WM, const Pa
     deepest = std::max(deepest, depth);
   };
   for (const Eigen::Vector3d& v : mesh.vertices) visit(v);
-  const SurfaceSamples uniform = SampleSurfaceUniform(mesh, samples, /*seed=*/11);
-  for (const Eigen::Vector3d& p : uniform.points) visit(p);
+  for (const Eigen::Vector3d& p : mover.uniform_samples(samples, /*seed=*/11)) visit(p);
   // At most 256 exact distances, spread over the saturated points.
   constexpr std::size_t kMaxExact = 256;
   const std::size_t stride = std::max<std::size_t>(1, beyond_band.size() / kMaxExact);

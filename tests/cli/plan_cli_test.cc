@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "assemble/geometry/primitives.h"
 #include "tests/test_util.h"
 
 namespace assemble {
@@ -44,6 +45,45 @@ TEST(PlanCliTest, PlansTheBundledExampleAndItVerifies) {
   EXPECT_EQ(plan["steps"].size(), 5u);
   EXPECT_TRUE(plan.contains("gripper"));
   for (const auto& step : plan["steps"]) EXPECT_NE(step["contact"]["kind"], "none") << step["part"];
+}
+
+TEST(PlanCliTest, AThinWallRestsUprightWhenOnlyThatLeavesAGraspUpToItsPlace) {
+  // A 180 × 6 × 100 wall set upright in a rim on a 200 × 60 × 20 plate. Lying flat (its most stable placement) it can be
+  // picked only by its 6 mm edges across its 100 mm height (180 is beyond the gripper's opening
+  // of half the assembly's diagonal), and with those fingers it cannot be set upright: the lower
+  // one would be in the plate. So it rests on its long edge (tipping angle atan(3 / 50) = 3.4°),
+  // and the plan says so, and takes it by its faces from above.
+  const testing::TempDir dir;
+  const std::filesystem::path folder = dir / "wall";
+  std::filesystem::create_directories(folder);
+  auto box = [](const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
+    geometry::TriangleMesh m = geometry::MakeBox(max - min);
+    for (Eigen::Vector3d& v : m.vertices) v += 0.5 * (min + max);
+    return m;
+  };
+  // The plate's rim holds the wall's foot (0.5 clearance), so the plate comes first.
+  geometry::TriangleMesh plate = box({-100, -30, -20}, {100, 30, 0});
+  plate.Append(box({-96, -8.5, 0}, {96, -3.5, 10}));
+  plate.Append(box({-96, 3.5, 0}, {96, 8.5, 10}));
+  plate.Append(box({-96, -3.5, 0}, {-90.5, 3.5, 10}));
+  plate.Append(box({90.5, -3.5, 0}, {96, 3.5, 10}));
+  testing::WriteObj(plate, folder / "plate.obj");
+  testing::WriteObj(box({-90, -3, 0}, {90, 3, 100}), folder / "wall.obj");
+  const CommandResult plan =
+      RunCommand(Assemble("plan " + folder.string() + " -o " + (dir / "out").string()));
+  EXPECT_EQ(plan.exit_code, 0) << plan.out << plan.err;
+  EXPECT_NE(plan.out.find("resting    part wall: "), std::string::npos) << plan.out;
+  EXPECT_NE(plan.out.find("tips over at 3.4°"), std::string::npos) << plan.out;
+  const CommandResult verify = RunCommand(Assemble("verify " + (dir / "out" / "plan.json").string()));
+  EXPECT_EQ(verify.exit_code, 0) << verify.out << verify.err;
+  std::ifstream in(dir / "out" / "plan.json");
+  const nlohmann::json json = nlohmann::json::parse(in);
+  ASSERT_EQ(json["steps"].size(), 2u);
+  const nlohmann::json& wall = json["steps"][1];
+  EXPECT_EQ(wall["part"], "wall");
+  EXPECT_EQ(wall["contact"]["kind"], "grasp");
+  // Resting upright: the part's z axis (the third column of the first pose) points up.
+  EXPECT_NEAR(std::abs(wall["path"][0][2][2].get<double>()), 1, 1e-9);
 }
 
 TEST(PlanCliTest, VerifyReportsAViolationWithItsStepAndExitsOne) {
@@ -132,7 +172,8 @@ INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
                          // Assemblies whose plans are complete today (the others: see the
                          // benchmark bench_plan and the issue notes).
                          ::testing::Values("factory/round_peg_16mm_loose", "industreal/gears_4part",
-                                           "fabrica/plumbers_block"),
+                                           "fabrica/plumbers_block", "ikea_furniture/box_ivar_0666",
+                                           "ikea_furniture/chair_agne_0010"),
                          FolderTestName);
 
 // Shared assemblies whose plans are still incomplete (steps without a contact): `plan` exits 1,
@@ -151,8 +192,7 @@ TEST_P(IncompleteRealPlanTest, WhatIsPlannedStillVerifies) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Shared, IncompleteRealPlanTest,
-                         ::testing::Values("ikea_furniture/box_ivar_0666",
-                                           "ikea_furniture/chair_agne_0010"),
+                         ::testing::Values("ikea_furniture/bookcase_billy_0190"),
                          FolderTestName);
 
 }  // namespace

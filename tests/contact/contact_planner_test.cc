@@ -288,6 +288,62 @@ TEST_F(PegInHoleTest, SameSeedSameAnswerAndThreadSafe) {
   for (const ContactResult& r : results) ExpectSame(r, serial);
 }
 
+TEST(ContactPlannerTest, AMotionInPiecesChecksItsPiecesOnly) {
+  // The thicker tile of the test above, picked where it lies and set down 5 further along x, with
+  // a wall in between. Joined by lerp, the way from one lift to the other takes every gripper
+  // through the wall; as two pieces with a jump between them (the way is planned later), both
+  // are checked and a grasp is found.
+  const geometry::Assembly assembly =
+      testing::MakeAssembly({{"tile", Box({-1, -1, -0.05}, {1, 1, 0.05})},
+                             {"wall", Box({2.4, -3, -0.05}, {2.6, 3, 4})}});
+  const geometry::CollisionMesh& wall = assembly.geometry(1).collision_mesh();
+  ContactOptions options;
+  ContactPlanner planner(options, 6.0);
+  ContactQuery q;
+  q.part = &assembly.geometry(0);
+  q.table_height = -0.05;
+  q.obstacles = {{&wall, Eigen::Isometry3d::Identity()}};
+  const Eigen::Isometry3d placed(Eigen::Translation3d(5, 0, 0));
+  const Eigen::Isometry3d lifted_placed(Eigen::Translation3d(5, 0, 0.5));
+  q.motion_W = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.5)),
+                lifted_placed, placed};
+  q.grasps_only = true;
+  const ContactResult joined = planner.Plan(q);
+  EXPECT_EQ(joined.status, ContactStatus::kNone);
+  EXPECT_EQ(joined.grasps_hit_motion, joined.grasps_tried - joined.grasps_hit_table -
+                                          joined.grasps_hit_part - joined.grasps_hit_start)
+      << joined.reason;
+  EXPECT_GT(joined.grasps_hit_motion, 0u) << joined.reason;
+  q.jumps = {2};
+  const ContactResult pieces = planner.Plan(q);
+  ASSERT_EQ(pieces.status, ContactStatus::kGrasp) << pieces.reason;
+  // Nothing is added across the jump: the densified pieces are those of each piece alone.
+  const std::vector<Eigen::Isometry3d> all = DensifyMotion(q.motion_W, 0.05, 2, q.jumps);
+  const std::size_t first = DensifyMotion({q.motion_W[0], q.motion_W[1]}, 0.05, 2).size();
+  const std::size_t second = DensifyMotion({q.motion_W[2], q.motion_W[3]}, 0.05, 2).size();
+  EXPECT_EQ(all.size(), first + second);
+  EXPECT_TRUE(all[first].isApprox(lifted_placed));
+  // A motion in pieces seeks no push (a push follows the part's way, which a jump leaves
+  // unknown), nor does a grasp-only query: the thin tile, which no grasp holds on the table.
+  const geometry::Assembly thin =
+      testing::MakeAssembly({{"tile", Box({-1, -1, -0.005}, {1, 1, 0.005})}});
+  ContactQuery t;
+  t.part = &thin.geometry(0);
+  t.table_height = -0.005;
+  t.motion_W = StraightMotion({0.5, 0, 0});
+  for (int variant = 0; variant < 3; ++variant) {
+    t.grasps_only = variant == 1;
+    if (variant == 2) {
+      t.motion_W.push_back(Eigen::Isometry3d(Eigen::Translation3d(3, 0, 0)));
+      t.jumps = {t.motion_W.size() - 1};
+    }
+    const ContactReport report = planner.Report(t, 1);
+    EXPECT_TRUE(report.grasps.empty());
+    EXPECT_EQ(report.push.reason.find("no push asked for") != std::string::npos, variant > 0)
+        << variant << ": " << report.push.reason;
+  }
+}
+
 TEST(DensifyMotionTest, StepsBoundTheTravel) {
   Eigen::Isometry3d end(Eigen::Translation3d(1, 0, 0));
   end.rotate(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()));

@@ -110,6 +110,67 @@ TEST(MotionPlannerTest, EveryPartReachesItsPlaceFromItsRestingPose) {
   }
 }
 
+TEST(MotionPlannerTest, AToolReachKeepsTheTurningPartHighAndEndsAsAsked) {
+  // The block (13 mm tall, inserted from 15 mm above the plate) held by a tool reaching 50 mm
+  // below it: wherever the part turns in free space, its lowest point stays 50 mm above the
+  // table (up to one validity step between checked states), so no grasp taken at the resting
+  // pose is turned into the table. Only the block's step is planned.
+  const PegScene scene;
+  const geometry::Assembly& assembly = scene.assembly;
+  const std::vector<Eigen::Isometry3d> rest = ComputeRestingPoses(assembly).X_WP_rest();
+  MotionOptions options = TestOptions();
+  options.tool_reach = 50;
+  options.only_steps = {2};
+  const auto lowest = [&](const Eigen::Isometry3d& X) {
+    double h = INFINITY;
+    for (const Eigen::Vector3d& v : assembly.part(2).mesh.vertices) h = std::min(h, (X * v).z());
+    return h;
+  };
+  const Eigen::Vector3d centre_P = assembly.part(2).mesh.Bounds().center();
+  const auto angle = [](const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+    return Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
+  };
+  for (const bool descend : {true, false}) {
+    SCOPED_TRACE(descend ? "straight descent" : "free descent");
+    options.descend_onto_insertion = descend;
+    const MotionPlan plan = PlanMotions(assembly, scene.order, scene.removal_paths, rest, options);
+    for (std::size_t k : {0u, 1u}) {
+      EXPECT_NE(plan.motions[k].status, MotionStatus::kSolved);
+      EXPECT_EQ(plan.motions[k].message, "not planned in this call");
+    }
+    const Motion& motion = plan.motions[2];
+    ASSERT_EQ(motion.status, MotionStatus::kSolved) << motion.message;
+    ExpectCollisionFree(assembly, motion, rest, 0.0, 0.1, 1e-3);
+    const Eigen::Isometry3d& X_rest = motion.path_W.front();
+    const Eigen::Isometry3d& X_insert = motion.path_W[motion.insertion_begin];
+    EXPECT_NEAR(lowest(X_insert), 25, 1e-9);  // the plate's top at 10, plus the 15 mm removal
+    // A straight lift of the tool's reach off the table first.
+    bool lifted = false;
+    for (std::size_t i = 1; i < motion.insertion_begin && !lifted; ++i) {
+      lifted = angle(motion.path_W[i], X_rest) < 1e-9 && lowest(motion.path_W[i]) >= 50 - 1e-9;
+    }
+    EXPECT_TRUE(lifted);
+    std::size_t turned = 0;
+    for (std::size_t i = 0; i <= motion.insertion_begin; ++i) {
+      const Eigen::Isometry3d& X = motion.path_W[i];
+      if (angle(X, X_rest) < 1e-9 || angle(X, X_insert) < 1e-9) continue;
+      ++turned;
+      // Near the insertion start a free descent may come lower: down to its height at half the
+      // distance (the centre's translation + radius × angle) from it; the centre's translation
+      // alone gives a looser bound.
+      const double centre_moved = (X * centre_P - X_insert * centre_P).norm();
+      const double bound = descend ? 50 : std::min(50.0, 25 + 0.5 * centre_moved);
+      EXPECT_GE(lowest(X), bound - motion.validity_step - 1e-9) << "pose " << i;
+    }
+    EXPECT_GT(turned, 0u);
+    if (descend) {  // ... and a straight descent onto the insertion start
+      const Eigen::Isometry3d& X_before = motion.path_W[motion.insertion_begin - 1];
+      EXPECT_LT(angle(X_before, X_insert), 1e-9);
+      EXPECT_LT((X_before.translation() - X_insert.translation()).head<2>().norm(), 1e-9);
+    }
+  }
+}
+
 TEST(MotionPlannerTest, PegEntersItsHoleOnlyThroughTheReversedRemoval) {
   const PegScene scene;
   const geometry::Assembly& assembly = scene.assembly;

@@ -172,6 +172,44 @@ TEST(RestingTest, TheGraspTieBreakPicksTheMostStablePlacementThatLeavesAGrasp) {
   EXPECT_TRUE(none.poses[post].X_WP.linear().isApprox(plain.poses[post].X_WP.linear()));
 }
 
+TEST(RestingTest, ANarrowPlacementIsTakenOnlyWhenNoStableOneLeavesAGraspAndItStandsWell) {
+  // A 100 × 4 × 60 panel standing in the assembly on its long edge. Lying flat is the most stable
+  // placement; on its long edge the centre of mass is 2 inside, below the margin (2 % of its
+  // 116.7 diagonal, 2.33), and it falls when tipped by atan(2 / 30) = 3.8°.
+  const geometry::Assembly assembly = MakeAssembly({
+      {"base", Box({-80, -80, -5}, {80, 80, 0}), Eigen::Isometry3d::Identity(), {}},
+      {"panel", Box({-50, -2, 0}, {50, 2, 60}), Eigen::Isometry3d::Identity(), {}},
+  });
+  const std::size_t panel = 1;
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  auto standing = [&](const Eigen::Matrix3d& R_WP) {
+    return std::abs((R_WP * Eigen::Vector3d::UnitZ()).dot(up)) > 0.99;
+  };
+  RestingOptions options;
+  options.graspable = [&](std::size_t part, const Eigen::Matrix3d& R_WP) {
+    return part != panel || standing(R_WP);  // a gripper that takes the panel only upright
+  };
+  const RestingLayout layout = ComputeRestingPoses(assembly, options);
+  const RestingPose& pose = layout.poses[panel];
+  EXPECT_TRUE(standing(pose.X_WP.linear()));
+  EXPECT_EQ(pose.status, RestingStatus::kMarginal);
+  EXPECT_NEAR(pose.stability, 2.0 / 30.0, 1e-9);
+  EXPECT_NE(pose.message.find("tips over at 3.8°"), std::string::npos) << pose.message;
+  ASSERT_EQ(layout.warnings.size(), 1u);
+  EXPECT_NE(layout.warnings[0].find("part panel: "), std::string::npos) << layout.warnings[0];
+  // On its long edge, not on an end: the long axis stays horizontal.
+  EXPECT_LT(std::abs((pose.X_WP.linear() * Eigen::Vector3d::UnitX()).dot(up)), 1e-9);
+  // Balanced more finely than narrow_min_tip_angle: the most stable placement (flat) is kept.
+  options.narrow_min_tip_angle = 5.0 * std::numbers::pi / 180;
+  const RestingLayout strict = ComputeRestingPoses(assembly, options);
+  EXPECT_FALSE(standing(strict.poses[panel].X_WP.linear()));
+  EXPECT_EQ(strict.poses[panel].status, RestingStatus::kComputed);
+  // A placement within the margin that leaves a grasp is always preferred.
+  options.narrow_min_tip_angle = 0;
+  options.graspable = [](std::size_t, const Eigen::Matrix3d&) { return true; };
+  EXPECT_FALSE(standing(ComputeRestingPoses(assembly, options).poses[panel].X_WP.linear()));
+}
+
 TEST(RestingTest, GivenPosesAreKeptWhenValidAndReplacedWhenNot) {
   const Eigen::Isometry3d on_table(Eigen::Translation3d(200, 0, 5));  // a 10 mm cube centred at z 5
   const Eigen::Isometry3d floating(Eigen::Translation3d(-200, 0, 25));

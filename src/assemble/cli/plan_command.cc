@@ -151,6 +151,9 @@ Runner AddPlanCommand(CLI::App& app) {
       std::fprintf(stderr, "no plan: %s\n", result.message.c_str());
       return kExitNoSolution;
     }
+    for (const std::string& warning : result.resting_warnings) {
+      std::printf("resting    %s\n", warning.c_str());
+    }
     const plan::Plan& plan = result.plan;
     std::printf("\n%4s  %-20s %-22s %10s  %-7s %10s  %s\n", "step", "part", "waits for", "path",
                 "contact", "quality", "status");

@@ -168,7 +168,8 @@ bool Memoised(std::atomic<std::uint8_t>& slot, const std::function<bool()>& comp
 }  // namespace
 
 std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d>& motion_W,
-                                             double step, double radius) {
+                                             double step, double radius,
+                                             const std::vector<std::size_t>& jumps) {
   ASSEMBLE_THROW_UNLESS(step > 0 && radius >= 0, "densify: step {} must be > 0, radius {} >= 0",
                         step, radius);
   std::vector<Eigen::Isometry3d> poses;
@@ -177,6 +178,10 @@ std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d
   for (std::size_t k = 1; k < motion_W.size(); ++k) {
     const Eigen::Isometry3d& X0 = motion_W[k - 1];
     const Eigen::Isometry3d& X1 = motion_W[k];
+    if (std::binary_search(jumps.begin(), jumps.end(), k)) {
+      poses.push_back(X1);
+      continue;
+    }
     const Eigen::Quaterniond q0(X0.linear());
     const Eigen::Quaterniond q1(X1.linear());
     const double travel =
@@ -323,11 +328,13 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   const double reach = model.origin_radius() + g.finger_length + g.palm_thickness + g.max_opening +
                        2 * g.finger_thickness + std::max(g.pusher_length, g.pad_height);
   double step = options_.motion_step_fraction * g.finger_thickness;
-  motion.poses = DensifyMotion(query.motion_W, step, reach);
+  ASSEMBLE_THROW_UNLESS(std::is_sorted(query.jumps.begin(), query.jumps.end()),
+                        "contact query: jumps must be sorted");
+  motion.poses = DensifyMotion(query.motion_W, step, reach, query.jumps);
   if (motion.poses.size() > options_.max_motion_poses) {
     step *=
         static_cast<double>(motion.poses.size()) / static_cast<double>(options_.max_motion_poses);
-    motion.poses = DensifyMotion(query.motion_W, step, reach);
+    motion.poses = DensifyMotion(query.motion_W, step, reach, query.jumps);
   }
   result.motion_poses = motion.poses.size();
   result.motion_step = step;
@@ -479,13 +486,15 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
     if (report.grasps.empty()) report.best = std::move(push);
     return report;
   };
-  if (!options_.allow_push) {
+  if (!options_.allow_push || query.grasps_only || !query.jumps.empty()) {
     if (report.grasps.empty()) {
       result.reason = "no grasp: " + grasp_reason;
       report.best = result;
     }
     report.push = result;
-    report.push.reason = "pushes are disabled";
+    report.push.reason = !options_.allow_push ? "pushes are disabled"
+                                              : "no push asked for (a grasp-only query, or a "
+                                                "motion in pieces)";
     return report;
   }
 

@@ -56,6 +56,12 @@ struct ContactQuery {
   /// The table: everything with up·x below this height is solid. nullopt: no table.
   std::optional<double> table_height;
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  /// Sorted indices k ≥ 1 of motion_W where the motion is in pieces: the way from motion_W[k − 1]
+  /// to motion_W[k] is not known (a pick and an insertion checked before the free-space motion
+  /// between them is planned), so it is not checked and no push is sought.
+  std::vector<std::size_t> jumps;
+  /// Only grasps are sought (no push stage).
+  bool grasps_only = false;
 };
 
 enum class ContactStatus { kGrasp, kPush, kNone };
@@ -105,9 +111,11 @@ struct ContactReport {
 
 /// Lerp + slerp between consecutive poses, subdivided so that a point within `radius` of the
 /// part's origin moves at most `step` between consecutive output poses (rotation angle × radius
-/// + translation bound the travel). The input poses are all kept.
+/// + translation bound the travel). The input poses are all kept. `jumps` (sorted indices k ≥ 1)
+/// are not subdivided: nothing is added between motion_W[k − 1] and motion_W[k].
 std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d>& motion_W,
-                                             double step, double radius);
+                                             double step, double radius,
+                                             const std::vector<std::size_t>& jumps = {});
 
 /// Everything about one part that does not depend on the motion, built once: surface samples,
 /// antipodal pairs ranked by ε, mass data, and memos of "the gripper (or pusher) overlaps the

@@ -238,7 +238,7 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
   // may turn the part any way at once without bringing it (or the fingers holding its edge) back
   // down to the table; else at least the validity step and 1 % of the diagonal.
   const double low_lift = std::max(step, 0.01 * diagonal);
-  const double lift = std::max(low_lift, shape.radius);
+  const double lift = std::max({low_lift, shape.radius, options.tool_reach});
   const auto lifted = [&](const Eigen::Isometry3d& X, bool include_assembled,
                           bool high) -> Eigen::Isometry3d {
     for (const double height : {high ? lift : low_lift, low_lift}) {
@@ -253,10 +253,36 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
   // The insertion start of a non-base part is only raised off the table by the low lift: a high
   // lift there would stand in for the removal path the sequence level found.
   const Eigen::Isometry3d X_free_start = lifted(X_start, true, true);
-  const Eigen::Isometry3d X_free_goal =
+  Eigen::Isometry3d X_free_goal =
       goal_height < low_lift || (removal.empty() && goal_height < lift)
           ? lifted(X_goal, true, removal.empty())
           : X_goal;
+  if (options.tool_reach > 0 && options.descend_onto_insertion && !removal.empty() &&
+      goal_height < options.tool_reach) {
+    const Eigen::Isometry3d X_up =
+        Eigen::Translation3d((options.tool_reach - goal_height) * table.up_W) * X_goal;
+    if (!SegmentHit(scene, shape, X_goal, X_up, step, true)) X_free_goal = X_up;
+  }
+  // With a tool: every free-space state keeps the part's lowest point the tool's reach above the
+  // table, except near the endpoints, where the height asked for falls to theirs at half the
+  // planning distance (which bounds how far any point has moved). So a grasp taken at the resting
+  // pose is not turned down into the table far from both ends, while the part may still come in
+  // low to an insertion start that is not lifted. A vertical lift or descent meets the rule with
+  // room to spare.
+  const auto lowest = [&](const Eigen::Isometry3d& X) {
+    double h = INFINITY;
+    for (const Eigen::Vector3d& v : shape.hull_vertices_P) h = std::min(h, table.HeightOf(X * v));
+    return h;
+  };
+  const double start_low = lowest(X_free_start), goal_low = lowest(X_free_goal);
+  const double reach = options.tool_reach;
+  const auto high_enough = [&, reach, start_low, goal_low](const Eigen::Isometry3d& X) {
+    if (reach <= 0) return true;
+    const double asked =
+        std::min({reach, start_low + 0.5 * internal::PlanningDistance(shape, X, X_free_start),
+                  goal_low + 0.5 * internal::PlanningDistance(shape, X, X_free_goal)});
+    return lowest(X) >= asked - 1e-9 * diagonal;
+  };
 
   // The SE(3) space of the planning frame C. Bounds: every obstacle, both endpoints, plus the
   // part's radius and a margin; positions below the table plane are cut off when up is an axis.
@@ -298,8 +324,9 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
   });
   auto si = std::make_shared<ob::SpaceInformation>(space);
   const Eigen::Vector3d center_P = shape.center_P;
-  si->setStateValidityChecker([&scene, center_P](const ob::State* state) {
-    return !scene.FirstHit(FromState(state, center_P)).has_value();
+  si->setStateValidityChecker([&scene, &high_enough, center_P](const ob::State* state) {
+    const Eigen::Isometry3d X = FromState(state, center_P);
+    return high_enough(X) && !scene.FirstHit(X).has_value();
   });
   si->setStateValidityCheckingResolution(step / space->getMaximumExtent());
   si->setup();
@@ -482,7 +509,18 @@ MotionPlan PlanMotions(const geometry::Assembly& assembly, const std::vector<std
   const Table table = TableOf(assembly);
   MotionPlan plan;
   plan.motions.resize(steps.size());
+  std::vector<bool> wanted(steps.size(), options.only_steps.empty());
+  for (std::size_t k : options.only_steps) {
+    ASSEMBLE_THROW_UNLESS(k < steps.size(), "PlanMotions: step {} of {} asked for", k,
+                          steps.size());
+    wanted[k] = true;
+  }
   const auto run = [&](std::size_t k) {
+    if (!wanted[k]) {
+      plan.motions[k].part = steps[k].part;
+      plan.motions[k].message = "not planned in this call";
+      return;
+    }
     plan.motions[k] = PlanStep(assembly, shapes, table, steps[k], X_WP_rest, options);
   };
   if (options.parallel) {
@@ -490,10 +528,11 @@ MotionPlan PlanMotions(const geometry::Assembly& assembly, const std::vector<std
   } else {
     for (std::size_t k = 0; k < steps.size(); ++k) run(k);
   }
-  for (const Motion& motion : plan.motions) {
+  for (std::size_t k = 0; k < plan.motions.size(); ++k) {
+    const Motion& motion = plan.motions[k];
     if (motion.status == MotionStatus::kSolved) {
       ++plan.solved;
-    } else {
+    } else if (wanted[k]) {
       log::Debug("motion: {} ({})", motion.message, ToString(motion.status));
     }
   }

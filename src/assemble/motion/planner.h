@@ -46,6 +46,21 @@ struct MotionOptions {
   double workspace_margin_relative = 0.5;
   /// Shortcutting and vertex reduction rounds of OMPL's PathSimplifier (0: no simplification).
   int simplify_rounds = 5;
+  /// How far below the moving part's lowest point whatever holds it can reach (the pipeline sets
+  /// it from the gripper; 0: nothing). The free-space motion then starts with a straight lift of
+  /// at least this much (where that is free) and keeps the part's lowest point that high above
+  /// the table (no higher than its lifted start and goal), so that turning the part never brings
+  /// a grasp taken at the resting pose down into the table.
+  double tool_reach = 0;
+  /// With a tool reach: how the free-space motion ends. True: a straight descent onto the
+  /// insertion start from the tool's reach above the table (where that is free), so that every
+  /// free-space state keeps that height. False: the states near the insertion start may be lower,
+  /// the height asked for falling to the start's at half the planning distance (so the part may
+  /// come in from the side: straight down can take the fingers through an assembled part).
+  bool descend_onto_insertion = true;
+  /// Steps (indices into the order) to plan; empty: all. The others are left unsolved with the
+  /// message "not planned in this call".
+  std::vector<std::size_t> only_steps;
   /// Plan the parts' motions in parallel (TBB). The answer is the same either way.
   bool parallel = true;
 };

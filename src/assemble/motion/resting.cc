@@ -349,16 +349,41 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     Eigen::Matrix3d R_WP = part.X_WP.linear();
     // With a graspability test: the most stable placement within the margin that leaves a grasp.
     const StablePlacement* chosen = placements.empty() ? nullptr : &placements.front();
+    // When no placement within the margin leaves one, the most stable narrower placement that
+    // leaves a grasp and still has to be tipped by narrow_min_tip_angle before it falls (a thin
+    // panel standing on its edge), flagged marginal.
+    const StablePlacement* narrow = nullptr;
     if (options.graspable) {
+      bool found = false;
       for (const StablePlacement& p : placements) {
         if (p.com_to_edge < margin) continue;
         if (options.graspable(i, p.R_WP)) {
           chosen = &p;
+          found = true;
           break;
         }
       }
+      for (std::size_t k = 0; k < placements.size() && !found; ++k) {
+        const StablePlacement& p = placements[k];
+        if (p.com_to_edge >= margin || p.com_to_edge <= 0 ||
+            std::atan(p.stability()) < options.narrow_min_tip_angle) {
+          continue;
+        }
+        if (options.graspable(i, p.R_WP)) {
+          narrow = &p;
+          found = true;
+        }
+      }
     }
-    if (chosen != nullptr && chosen->com_to_edge >= margin) {
+    if (narrow != nullptr) {
+      R_WP = narrow->R_WP;
+      pose.stability = narrow->stability();
+      pose.status = RestingStatus::kMarginal;
+      pose.message = fmt::format(
+          "no hull face that keeps the centre of mass {:.3g} inside leaves a grasp; it rests on "
+          "one that keeps it {:.3g} inside (it tips over at {:.1f}°)",
+          margin, narrow->com_to_edge, std::atan(narrow->stability()) * 180 / std::numbers::pi);
+    } else if (chosen != nullptr && chosen->com_to_edge >= margin) {
       R_WP = chosen->R_WP;
       pose.stability = chosen->stability();
       if (!rejected) pose.status = RestingStatus::kComputed;

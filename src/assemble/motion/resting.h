@@ -51,7 +51,8 @@ enum class RestingStatus {
   kGiven,             ///< the input's resting pose, checked: on the table and collision-free
   kComputed,          ///< a stable hull face with the COM inside it by the margin, laid out
   kGivenRejected,     ///< the input's pose was off the table or in collision; computed instead
-  kMarginal,          ///< no face keeps the COM inside by the margin: the most stable one is used
+  kMarginal,          ///< no face keeps the COM inside by the margin: the most stable one is
+                      ///< used; or, with a graspability test, a narrower face that leaves a grasp
   kNoStableFace,      ///< no hull face holds the COM at all: assembled orientation, lowered
   kOutsideWorkspace,  ///< stable, but laid out beyond the workspace radius (no room inside)
 };
@@ -80,6 +81,11 @@ struct RestingOptions {
   /// the placement's rotation R_WP (the part then sits on the table with its lowest point on the
   /// plane). Must be thread-safe.
   std::function<bool(std::size_t part, const Eigen::Matrix3d& R_WP)> graspable = nullptr;
+  /// With `graspable`, when no placement within the margin leaves a grasp: a narrower placement
+  /// that does (a thin panel standing on its edge, as it stands in the assembly) is taken, the
+  /// most stable first, if the part must be tipped by at least this angle (radians) before it
+  /// falls; status kMarginal. Parts balanced more finely than this keep the most stable placement.
+  double narrow_min_tip_angle = 2.0 * 3.14159265358979323846 / 180;
 };
 
 struct RestingPose {

@@ -4,6 +4,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <cmath>
 #include <limits>
 
 #include "assemble/common/timer.h"
@@ -66,7 +67,12 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   plan.sequence = sequence.order;
 
   // Level 2: resting poses, then motions. A part rests on its most stable placement that leaves
-  // a grasp: one the gripper can take from the table and lift (checked by the contact level).
+  // a grasp the gripper can keep from the table to the assembled pose: checked by the contact
+  // level on the pick (the resting pose and a lift) followed by the insertion (the reversed
+  // removal path, with the parts already assembled as obstacles), the poses where a grasp that
+  // suits the resting orientation most often fails (a panel picked flat by its edges cannot be
+  // set upright on the table by the same edges). The free-space motion between them is not
+  // known yet; the contact level checks the whole motion afterwards.
   clock.Restart();
   contact::ContactOptions contact_options = options.contact;
   contact_options.seed = options.seed;
@@ -74,6 +80,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   const motion::Table table = motion::TableOf(assembly);
   motion::RestingOptions resting_options = options.resting;
   resting_options.seed = options.seed;
+  std::vector<std::size_t> position(assembly.num_parts(), 0);
+  for (std::size_t k = 0; k < sequence.order.size(); ++k) position[sequence.order[k]] = k;
   resting_options.graspable = [&](std::size_t part, const Eigen::Matrix3d& R_WP) {
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.linear() = R_WP;
@@ -87,15 +95,45 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     contact::ContactQuery query;
     query.part = &assembly.geometry(part);
     query.motion_W = {X, lifted};
+    query.jumps = {2};  // from the lift to the insertion: the free-space motion, not planned yet
+    query.grasps_only = true;
+    const std::size_t k = position[part];
+    const std::vector<Eigen::Isometry3d>& removal = sequence.removal_paths[k];
+    if (removal.empty()) {
+      query.motion_W.push_back(assembly.part(part).X_WP);
+    } else {
+      // At most 16 poses of it, evenly spaced, ends included: this only chooses the resting
+      // placement (the contact level checks the whole motion afterwards), and a long removal path
+      // has hundreds of poses to check for each of thousands of grasps.
+      const std::size_t m = removal.size();
+      const std::size_t count = std::min<std::size_t>(m, 16);
+      for (std::size_t j = 0; j < count; ++j) {
+        const std::size_t index = count == 1 ? 0 : (m - 1) * (count - 1 - j) / (count - 1);
+        query.motion_W.push_back(removal[index]);
+      }
+    }
+    for (std::size_t j = 0; j < k; ++j) {
+      const std::size_t q = sequence.order[j];
+      query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), assembly.part(q).X_WP});
+    }
     query.table_height = table.height;
     query.up = table.up_W;
     return contacts.Plan(query).status == contact::ContactStatus::kGrasp;
   };
   const motion::RestingLayout layout = motion::ComputeRestingPoses(assembly, resting_options);
+  result.resting_warnings = layout.warnings;
   plan.table_height = layout.table.height;
   for (const motion::RestingPose& r : layout.poses) plan.X_WP_rest.push_back(r.X_WP);
   motion::MotionOptions motion_options = options.motion;
   motion_options.seed = options.seed;
+  // How far below the part the gripper can reach: the diagonal of its box at full opening
+  // (contact::GripperBoxes: fingers and palm finger_length + palm_thickness tall, the palm
+  // max_opening + 2 finger thicknesses wide, pad_width deep), which holds the contacts.
+  const contact::Gripper& g = contacts.gripper();
+  if (motion_options.tool_reach == 0) {
+    motion_options.tool_reach = std::hypot(g.finger_length + g.palm_thickness,
+                                           g.max_opening + 2 * g.finger_thickness, g.pad_width);
+  }
   const motion::MotionPlan motions = motion::PlanMotions(assembly, sequence.order,
                                                          sequence.removal_paths, plan.X_WP_rest,
                                                          motion_options);
@@ -107,10 +145,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   const std::size_t n = sequence.order.size();
   plan.steps.resize(n);
   result.steps.resize(n);
-  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t k) {
-    const motion::Motion& m = motions.motions[k];
-    PlanStep& step = plan.steps[k];
-    StepReport& report = result.steps[k];
+  const auto solve_step = [&](std::size_t k, const motion::Motion& m, PlanStep& step,
+                              StepReport& report) {
     step.part = sequence.order[k];
     step.statics.assign(sequence.order.begin(), sequence.order.begin() + static_cast<long>(k));
     report.motion_status = m.status;
@@ -158,8 +194,42 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       pc.kind = PlanContact::Kind::kNone;
       pc.status = c.reason;
     }
+  };
+  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t k) {
+    solve_step(k, motions.motions[k], plan.steps[k], result.steps[k]);
   });
   plan.times.contact_ms = clock.ElapsedMs();
+
+  // Steps left without a contact: their motion again with the other ending (the motion is
+  // planned for the part alone, so whether a grasp survives coming straight down onto the
+  // insertion start or coming in low from the side is only known here), kept when it gives one.
+  std::vector<std::size_t> retry;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (result.steps[k].contact_status == contact::ContactStatus::kNone) retry.push_back(k);
+  }
+  if (!retry.empty() && motion_options.tool_reach > 0) {
+    clock.Restart();
+    motion::MotionOptions other = motion_options;
+    other.descend_onto_insertion = !motion_options.descend_onto_insertion;
+    other.only_steps = retry;
+    const motion::MotionPlan again = motion::PlanMotions(assembly, sequence.order,
+                                                         sequence.removal_paths, plan.X_WP_rest,
+                                                         other);
+    plan.times.motion_ms += clock.ElapsedMs();
+    clock.Restart();
+    tbb::parallel_for(std::size_t{0}, retry.size(), [&](std::size_t r) {
+      const std::size_t k = retry[r];
+      if (again.motions[k].status != motion::MotionStatus::kSolved) return;
+      PlanStep step;
+      StepReport report;
+      solve_step(k, again.motions[k], step, report);
+      if (report.contact_status == contact::ContactStatus::kNone) return;
+      report.rrt_ms += result.steps[k].rrt_ms;
+      plan.steps[k] = std::move(step);
+      result.steps[k] = std::move(report);
+    });
+    plan.times.contact_ms += clock.ElapsedMs();
+  }
   plan.times.total_ms = total.ElapsedMs();
 
   std::vector<std::string> problems;

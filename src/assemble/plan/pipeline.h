@@ -78,13 +78,19 @@ struct PipelineResult {
   Plan plan;
   std::vector<StepReport> steps;
   std::string sequence_summary;
+  /// Notes on the resting poses (motion::RestingLayout::warnings): a given pose rejected, a part
+  /// resting on a marginally stable face, one laid out beyond the workspace.
+  std::vector<std::string> resting_warnings;
 };
 
 /// The three levels in order: the sequence from `sequencer`, resting poses and motions
 /// (motion::ComputeRestingPoses, motion::PlanMotions), then for each step the best contact along
 /// its whole motion (contact::ContactPlanner, with the parts assembled before it and the parts
-/// still resting as obstacles, and the table). kIncomplete when some step has no motion or no
-/// contact (the plan still holds every step, with statuses saying which and why).
+/// still resting as obstacles, and the table). Resting placements are chosen to leave a grasp
+/// for the pick and the insertion; motions keep clear of the table by the gripper's reach
+/// (options.motion.tool_reach, when 0), and a step left without a contact is planned once more
+/// with the other ending (MotionOptions::descend_onto_insertion). kIncomplete when some step has
+/// no motion or no contact (the plan still holds every step, with statuses saying which and why).
 PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequencer,
                            const PipelineOptions& options);
 

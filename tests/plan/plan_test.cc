@@ -11,6 +11,7 @@
 #include "assemble/common/error.h"
 #include "assemble/geometry/primitives.h"
 #include "assemble/io/mesh_reader.h"
+#include "assemble/plan/pipeline.h"
 #include "assemble/plan/viewer.h"
 #include "tests/plan/plan_fixture.h"
 #include "tests/test_util.h"
@@ -23,6 +24,37 @@ std::string Slurp(const std::filesystem::path& path) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+TEST(PhysicsSequencerTest, ItsContactCheckUsesASharedPlannerOnlyWithTheSameOptions) {
+  // The fixture's block on its plate: sequencing asks the contact check about the block.
+  const auto f = testing::MakeFixture();
+  const geometry::Assembly& assembly = f->assembly;
+  contact::ContactOptions options;
+  PhysicsSequencer sequencer(disassembly::RemovalOptions{}, disassembly::PlannerOptions{}, options);
+  const auto same = std::make_shared<const contact::ContactPlanner>(options, assembly.Diagonal());
+  sequencer.ShareContactPlanner(same);
+  const SequenceResult first = sequencer.Sequence(assembly);
+  ASSERT_TRUE(first.solved) << first.message;
+  EXPECT_GT(same->models(), 0u);
+  // Other options (or a gripper resolved for another size): the check builds its own.
+  contact::ContactOptions other_options = options;
+  other_options.gripper.mu = 0.5;
+  const auto other = std::make_shared<const contact::ContactPlanner>(other_options,
+                                                                     assembly.Diagonal());
+  const auto other_size =
+      std::make_shared<const contact::ContactPlanner>(options, 2 * assembly.Diagonal());
+  for (const auto& planner : {other, other_size}) {
+    sequencer.ShareContactPlanner(planner);
+    const SequenceResult again = sequencer.Sequence(assembly);
+    EXPECT_EQ(again.order, first.order);
+    EXPECT_EQ(planner->models(), 0u);
+  }
+  // RunPipeline offers its own planner and withdraws it afterwards.
+  const PipelineResult result = RunPipeline(assembly, sequencer, PipelineOptions{});
+  EXPECT_NE(result.status, PipelineResult::Status::kNoSequence) << result.message;
+  EXPECT_EQ(result.plan.sequence, first.order);
+  EXPECT_EQ(sequencer.shared_contact_planner(), nullptr);
 }
 
 TEST(PlanTest, WritesPlanJsonAndMeshesThatReadBack) {

@@ -294,6 +294,11 @@ const PartContactModel& ContactPlanner::Model(const geometry::PartGeometry& part
   return *slot->model;
 }
 
+std::size_t ContactPlanner::models() const {
+  std::lock_guard lock(mutex_);
+  return models_.size();
+}
+
 ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
   return std::move(Solve(query, 1, false).best);
 }

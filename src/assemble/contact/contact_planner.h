@@ -38,6 +38,7 @@ struct ContactOptions {
   /// Upper bound on the poses checked along one motion; a longer motion gets a coarser step
   /// (reported in ContactResult::motion_step).
   std::size_t max_motion_poses = 20000;
+  bool operator==(const ContactOptions&) const = default;
 };
 
 /// A fixed obstacle during a motion: a collision mesh at its pose.
@@ -182,6 +183,8 @@ class ContactPlanner {
   const Gripper& gripper() const { return gripper_; }
   const ContactOptions& options() const { return options_; }
   const PartContactModel& Model(const geometry::PartGeometry& part) const;
+  /// Parts whose model has been asked for so far (each is built once, on first use).
+  std::size_t models() const;
   ContactResult Plan(const ContactQuery& query) const;
   /// Up to `max_grasps` (>= 1) feasible grasps and the push fallback for the same query.
   ContactReport Report(const ContactQuery& query, std::size_t max_grasps) const;

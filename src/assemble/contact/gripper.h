@@ -44,6 +44,7 @@ struct GripperParams {
   bool prefer_from_above = true;
   double mu = 0.2;     ///< Coulomb friction coefficient (the paper's value)
   int cone_edges = 8;  ///< edges of the pyramid that discretises each friction cone
+  bool operator==(const GripperParams&) const = default;
 };
 
 /// A gripper with every length resolved, in the assembly's units. Geometry (see GripperBoxes):
@@ -69,6 +70,7 @@ struct Gripper {
   /// The soft-finger coefficient γ in |τ_n| ≤ γ f_n: (2/3) μ a for a uniformly pressed patch of
   /// radius a (a length).
   double torsional_coefficient() const { return 2.0 / 3.0 * mu * contact_patch_radius; }
+  bool operator==(const Gripper&) const = default;
 };
 
 /// Fills every unset length from the defaults times `reference_length` (> 0) and checks the

@@ -24,8 +24,14 @@ double LowestPoint(const geometry::Assembly& assembly) {
 ContactExecutabilityCheck::ContactExecutabilityCheck(const geometry::Assembly& assembly,
                                                      const contact::ContactOptions& options)
     : assembly_(assembly),
-      planner_(options, assembly.Diagonal()),
+      planner_(std::make_shared<const contact::ContactPlanner>(options, assembly.Diagonal())),
       table_height_(LowestPoint(assembly)) {}
+
+ContactExecutabilityCheck::ContactExecutabilityCheck(
+    const geometry::Assembly& assembly, std::shared_ptr<const contact::ContactPlanner> planner)
+    : assembly_(assembly), planner_(std::move(planner)), table_height_(LowestPoint(assembly)) {
+  ASSEMBLE_THROW_UNLESS(planner_ != nullptr, "contact check: no planner");
+}
 
 contact::ContactQuery ContactExecutabilityCheck::Query(std::size_t part, PartSet others,
                                                        const Removal& removal) const {
@@ -48,13 +54,13 @@ contact::ContactQuery ContactExecutabilityCheck::Query(std::size_t part, PartSet
 
 contact::ContactResult ContactExecutabilityCheck::FindContact(std::size_t part, PartSet others,
                                                               const Removal& removal) const {
-  return planner_.Plan(Query(part, others, removal));
+  return planner_->Plan(Query(part, others, removal));
 }
 
 contact::ContactReport ContactExecutabilityCheck::Report(std::size_t part, PartSet others,
                                                          const Removal& removal,
                                                          std::size_t max_grasps) const {
-  return planner_.Report(Query(part, others, removal), max_grasps);
+  return planner_->Report(Query(part, others, removal), max_grasps);
 }
 
 bool ContactExecutabilityCheck::IsExecutable(std::size_t part, PartSet others,

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <memory>
 
 #include "assemble/contact/contact_planner.h"
 #include "assemble/disassembly/planner.h"
@@ -19,6 +20,11 @@ class ContactExecutabilityCheck : public ExecutabilityCheck {
   /// The gripper's default lengths are relative to the assembly diagonal.
   ContactExecutabilityCheck(const geometry::Assembly& assembly,
                             const contact::ContactOptions& options = {});
+  /// With a planner (and its per-part models) shared with the caller, e.g. the plan's contact
+  /// level, so that each part's grasp candidates are built once. Its gripper must be resolved
+  /// against this assembly's diagonal.
+  ContactExecutabilityCheck(const geometry::Assembly& assembly,
+                            std::shared_ptr<const contact::ContactPlanner> planner);
 
   bool IsExecutable(std::size_t part, PartSet others, const Removal& removal) const override;
   /// The contact itself (or why there is none) for a removal of `part` with `others` present.
@@ -31,7 +37,7 @@ class ContactExecutabilityCheck : public ExecutabilityCheck {
   /// the path is empty), the parts of `others` as obstacles, the table.
   contact::ContactQuery Query(std::size_t part, PartSet others, const Removal& removal) const;
 
-  const contact::ContactPlanner& planner() const { return planner_; }
+  const contact::ContactPlanner& planner() const { return *planner_; }
   double table_height() const { return table_height_; }
 
   /// Calls answered so far, by outcome.
@@ -41,7 +47,7 @@ class ContactExecutabilityCheck : public ExecutabilityCheck {
 
  private:
   const geometry::Assembly& assembly_;
-  contact::ContactPlanner planner_;
+  std::shared_ptr<const contact::ContactPlanner> planner_;
   double table_height_ = 0;
   mutable std::atomic<std::size_t> grasps_{0}, pushes_{0}, rejections_{0};
 };

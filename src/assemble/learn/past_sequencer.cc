@@ -89,7 +89,7 @@ plan::SequenceResult PastSequencer::Sequence(const geometry::Assembly& assembly)
   const disassembly::PhysicsRemovalOracle oracle(assembly, options_.removal);
   std::unique_ptr<disassembly::ContactExecutabilityCheck> exec;
   if (options_.mode == PastMode::kVerified && options_.contact_check) {
-    exec = std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, options_.contact);
+    exec = MakeContactCheck(assembly, options_.contact);
   }
   // A failed removal of `part` that touched only `blockers` fails in every state holding them
   // (the disassembly planner's failure cache, disassembly/planner.h).

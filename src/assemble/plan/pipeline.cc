@@ -12,6 +12,15 @@
 
 namespace assemble::plan {
 
+std::unique_ptr<disassembly::ContactExecutabilityCheck> Sequencer::MakeContactCheck(
+    const geometry::Assembly& assembly, const contact::ContactOptions& options) const {
+  const bool same = shared_contacts_ != nullptr && shared_contacts_->options() == options &&
+                    shared_contacts_->gripper() ==
+                        contact::ResolveGripper(options.gripper, assembly.Diagonal());
+  if (same) return std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, shared_contacts_);
+  return std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, options);
+}
+
 SequenceResult PhysicsSequencer::Sequence(const geometry::Assembly& assembly) {
   SequenceResult out;
   if (assembly.num_parts() > disassembly::kMaxParts) {
@@ -22,9 +31,7 @@ SequenceResult PhysicsSequencer::Sequence(const geometry::Assembly& assembly) {
   const disassembly::PhysicsRemovalOracle oracle(assembly, removal_);
   const disassembly::AlwaysExecutable always;
   std::unique_ptr<disassembly::ContactExecutabilityCheck> check;
-  if (contact_check_) {
-    check = std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, contact_);
-  }
+  if (contact_check_) check = MakeContactCheck(assembly, contact_);
   const disassembly::ExecutabilityCheck& exec =
       check ? static_cast<const disassembly::ExecutabilityCheck&>(*check) : always;
   result_ = disassembly::PlanDisassembly(assembly, oracle, exec, planner_);
@@ -53,9 +60,25 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   plan.seed = options.seed;
   const Stopwatch total;
 
+  // The contact level's planner, offered to the sequencer's contact check (same options: the
+  // per-part grasp models are then built once, not once per level).
+  contact::ContactOptions contact_options = options.contact;
+  contact_options.seed = options.seed;
+  const auto shared_contacts =
+      std::make_shared<const contact::ContactPlanner>(contact_options, assembly.Diagonal());
+  const contact::ContactPlanner& contacts = *shared_contacts;
+  struct Withdraw {  // the offer ends with level 1, also when it throws
+    Sequencer& sequencer;
+    ~Withdraw() { sequencer.ShareContactPlanner(nullptr); }
+  };
+
   // Level 1: the sequence.
   Stopwatch clock;
-  const SequenceResult sequence = sequencer.Sequence(assembly);
+  sequencer.ShareContactPlanner(shared_contacts);
+  const SequenceResult sequence = [&] {
+    const Withdraw withdraw{sequencer};
+    return sequencer.Sequence(assembly);
+  }();
   plan.times.sequence_ms = clock.ElapsedMs();
   result.sequence_summary = sequence.summary;
   if (!sequence.solved) {
@@ -74,9 +97,6 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   // set upright on the table by the same edges). The free-space motion between them is not
   // known yet; the contact level checks the whole motion afterwards.
   clock.Restart();
-  contact::ContactOptions contact_options = options.contact;
-  contact_options.seed = options.seed;
-  const contact::ContactPlanner contacts(contact_options, assembly.Diagonal());
   const motion::Table table = motion::TableOf(assembly);
   motion::RestingOptions resting_options = options.resting;
   resting_options.seed = options.seed;

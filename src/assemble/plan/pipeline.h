@@ -15,6 +15,10 @@
 #include "assemble/motion/resting.h"
 #include "assemble/plan/plan.h"
 
+namespace assemble::disassembly {
+class ContactExecutabilityCheck;
+}  // namespace assemble::disassembly
+
 namespace assemble::plan {
 
 /// Level 1's answer in the form the later levels need: an assembly order and, per step, the
@@ -34,6 +38,24 @@ class Sequencer {
  public:
   virtual ~Sequencer() = default;
   virtual SequenceResult Sequence(const geometry::Assembly& assembly) = 0;
+  /// The contact level's planner for the assembly about to be sequenced (RunPipeline offers it
+  /// before level 1 and withdraws it after): a sequencer whose contact check has the same options
+  /// and gripper may use it, so that each part's grasp candidates (antipodal pairs ranked by
+  /// Ferrari–Canny ε, the contact level's costliest setup) are built once per plan. nullptr: none.
+  void ShareContactPlanner(std::shared_ptr<const contact::ContactPlanner> planner) {
+    shared_contacts_ = std::move(planner);
+  }
+  const std::shared_ptr<const contact::ContactPlanner>& shared_contact_planner() const {
+    return shared_contacts_;
+  }
+
+ protected:
+  /// The contact check for `assembly` with `options`: on the shared planner when it has the same
+  /// options and gripper, else on a planner of its own.
+  std::unique_ptr<disassembly::ContactExecutabilityCheck> MakeContactCheck(
+      const geometry::Assembly& assembly, const contact::ContactOptions& options) const;
+
+  std::shared_ptr<const contact::ContactPlanner> shared_contacts_;
 };
 
 /// Assembly-by-disassembly (disassembly::PlanDisassembly) with the physics removal oracle and

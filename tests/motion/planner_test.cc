@@ -111,7 +111,7 @@ TEST(MotionPlannerTest, EveryPartReachesItsPlaceFromItsRestingPose) {
 }
 
 TEST(MotionPlannerTest, AToolReachKeepsTheTurningPartHighAndEndsAsAsked) {
-  // The block (13 mm tall, inserted from 15 mm above the plate) held by a tool reaching 50 mm
+  // The block (13 × 13 × 10, inserted from 15 mm above its place) held by a tool reaching 50 mm
   // below it: wherever the part turns in free space, its lowest point stays 50 mm above the
   // table (up to one validity step between checked states), so no grasp taken at the resting
   // pose is turned into the table. Only the block's step is planned.

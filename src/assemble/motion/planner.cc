@@ -234,8 +234,8 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
   // Straight lifts off the table: from the resting pose, and down to the goal when it is near
   // the table (the base part, parts assembled on the table), where that is free. RRT-Connect then
   // starts and ends clear of the table, which a discrete check at any resolution cannot guarantee
-  // for poses that touch it. The lift is the part's radius when that is free, so that RRT-Connect
-  // may turn the part any way at once without bringing it (or the fingers holding its edge) back
+  // for poses that touch it. The lift is the part's radius (and at least the tool's reach) when
+  // that is free, so that RRT-Connect may turn the part any way at once without bringing it back
   // down to the table; else at least the validity step and 1 % of the diagonal.
   const double low_lift = std::max(step, 0.01 * diagonal);
   const double lift = std::max({low_lift, shape.radius, options.tool_reach});
@@ -251,7 +251,9 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
   for (const Eigen::Vector3d& v : shape.hull_vertices_P)
     goal_height = std::min(goal_height, table.HeightOf(X_goal * v));
   // The insertion start of a non-base part is only raised off the table by the low lift: a high
-  // lift there would stand in for the removal path the sequence level found.
+  // lift there would stand in for the removal path the sequence level found. With a tool and
+  // descend_onto_insertion, a straight descent from the tool's reach is added before it (where
+  // free): an approach to the insertion start, which the motion still passes through.
   const Eigen::Isometry3d X_free_start = lifted(X_start, true, true);
   Eigen::Isometry3d X_free_goal =
       goal_height < low_lift || (removal.empty() && goal_height < lift)

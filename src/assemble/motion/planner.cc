@@ -247,9 +247,10 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
     }
     return X;
   };
-  double goal_height = INFINITY;
-  for (const Eigen::Vector3d& v : shape.hull_vertices_P)
-    goal_height = std::min(goal_height, table.HeightOf(X_goal * v));
+  const auto lowest = [&](const Eigen::Isometry3d& X) {
+    return table.LowestHeight(shape.hull_vertices_P, X);
+  };
+  const double goal_height = lowest(X_goal);
   // The insertion start of a non-base part is only raised off the table by the low lift: a high
   // lift there would stand in for the removal path the sequence level found. With a tool and
   // descend_onto_insertion, a straight descent from the tool's reach is added before it (where
@@ -271,19 +272,17 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
   // pose is not turned down into the table far from both ends, while the part may still come in
   // low to an insertion start that is not lifted. A vertical lift or descent meets the rule with
   // room to spare.
-  const auto lowest = [&](const Eigen::Isometry3d& X) {
-    double h = INFINITY;
-    for (const Eigen::Vector3d& v : shape.hull_vertices_P) h = std::min(h, table.HeightOf(X * v));
-    return h;
-  };
   const double start_low = lowest(X_free_start), goal_low = lowest(X_free_goal);
   const double reach = options.tool_reach;
   const auto high_enough = [&, reach, start_low, goal_low](const Eigen::Isometry3d& X) {
     if (reach <= 0) return true;
     const double asked =
         std::min({reach, start_low + 0.5 * internal::PlanningDistance(shape, X, X_free_start),
-                  goal_low + 0.5 * internal::PlanningDistance(shape, X, X_free_goal)});
-    return lowest(X) >= asked - 1e-9 * diagonal;
+                  goal_low + 0.5 * internal::PlanningDistance(shape, X, X_free_goal)}) -
+        1e-9 * diagonal;
+    // The bounding sphere about the centre first (most states are far above the table).
+    if (table.HeightOf(X * shape.center_P) - shape.radius >= asked) return true;
+    return lowest(X) >= asked;
   };
 
   // The SE(3) space of the planning frame C. Bounds: every obstacle, both endpoints, plus the

@@ -118,14 +118,14 @@ Polygon Footprint(const std::vector<Eigen::Vector3d>& points_P, const Eigen::Iso
   return ConvexHull2d(std::move(points));
 }
 
-double LowestHeight(const std::vector<Eigen::Vector3d>& points_P, const Eigen::Isometry3d& X_WP,
-                    const Table& table) {
+}  // namespace
+
+double Table::LowestHeight(const std::vector<Eigen::Vector3d>& points_P,
+                           const Eigen::Isometry3d& X_WP) const {
   double lowest = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3d& p : points_P) lowest = std::min(lowest, table.HeightOf(X_WP * p));
+  for (const Eigen::Vector3d& p : points_P) lowest = std::min(lowest, HeightOf(X_WP * p));
   return lowest;
 }
-
-}  // namespace
 
 Table TableOf(const geometry::Assembly& assembly) {
   Table table;
@@ -296,7 +296,7 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     }
     const Eigen::Isometry3d& X_WP = *part.X_WP_rest;
     std::string problem;
-    const double lowest = LowestHeight(hull_vertices[i], X_WP, table);
+    const double lowest = table.LowestHeight(hull_vertices[i], X_WP);
     if (std::abs(lowest) > table_tolerance) {
       problem = fmt::format("its lowest point is {:.4g} from the table plane (tolerance {:.4g})",
                             lowest, table_tolerance);

@@ -18,6 +18,9 @@ struct Table {
   double height = 0;
   /// Signed height of a world point above the plane.
   double HeightOf(const Eigen::Vector3d& p_W) const { return up_W.dot(p_W) - height; }
+  /// Height of the lowest of `points_P` (a part frame) with the part at X_WP; +inf when empty.
+  double LowestHeight(const std::vector<Eigen::Vector3d>& points_P,
+                      const Eigen::Isometry3d& X_WP) const;
 };
 Table TableOf(const geometry::Assembly& assembly);
 

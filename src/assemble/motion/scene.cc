@@ -88,10 +88,7 @@ std::optional<Hit> Scene::FirstHit(const Eigen::Isometry3d& X_WP, bool include_a
   if (table_.HeightOf(center_W) - shape_.radius < -below) {
     for (const Eigen::Vector3d& v : shape_.hull_vertices_P) {
       if (table_.HeightOf(X_WP * v) < -below) {
-        double lowest = 0;
-        for (const Eigen::Vector3d& u : shape_.hull_vertices_P)
-          lowest = std::min(lowest, table_.HeightOf(X_WP * u));
-        return Hit{true, 0, false, -lowest};
+        return Hit{true, 0, false, -std::min(0.0, table_.LowestHeight(shape_.hull_vertices_P, X_WP))};
       }
     }
   }

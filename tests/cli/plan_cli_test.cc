@@ -48,11 +48,11 @@ TEST(PlanCliTest, PlansTheBundledExampleAndItVerifies) {
 }
 
 TEST(PlanCliTest, AThinWallRestsUprightWhenOnlyThatLeavesAGraspUpToItsPlace) {
-  // A 180 × 6 × 100 wall set upright in a rim on a 200 × 60 × 20 plate. Lying flat (its most stable placement) it can be
-  // picked only by its 6 mm edges across its 100 mm height (180 is beyond the gripper's opening
-  // of half the assembly's diagonal), and with those fingers it cannot be set upright: the lower
-  // one would be in the plate. So it rests on its long edge (tipping angle atan(3 / 50) = 3.4°),
-  // and the plan says so, and takes it by its faces from above.
+  // A 180 × 6 × 100 wall set upright in a rim on a 200 × 60 × 20 plate. Lying flat (its most
+  // stable placement) it can be picked only by its 6 mm edges across its 100 mm height (180 is
+  // beyond the gripper's opening of half the assembly's diagonal), and with those fingers it
+  // cannot be set upright: the lower one would be in the plate. So it rests on its long edge
+  // (tipping angle atan(3 / 50) = 3.4°), the plan says so, and takes it by its faces from above.
   const testing::TempDir dir;
   const std::filesystem::path folder = dir / "wall";
   std::filesystem::create_directories(folder);
@@ -74,7 +74,8 @@ TEST(PlanCliTest, AThinWallRestsUprightWhenOnlyThatLeavesAGraspUpToItsPlace) {
   EXPECT_EQ(plan.exit_code, 0) << plan.out << plan.err;
   EXPECT_NE(plan.out.find("resting    part wall: "), std::string::npos) << plan.out;
   EXPECT_NE(plan.out.find("tips over at 3.4°"), std::string::npos) << plan.out;
-  const CommandResult verify = RunCommand(Assemble("verify " + (dir / "out" / "plan.json").string()));
+  const CommandResult verify =
+      RunCommand(Assemble("verify " + (dir / "out" / "plan.json").string()));
   EXPECT_EQ(verify.exit_code, 0) << verify.out << verify.err;
   std::ifstream in(dir / "out" / "plan.json");
   const nlohmann::json json = nlohmann::json::parse(in);

@@ -88,7 +88,8 @@ std::optional<Hit> Scene::FirstHit(const Eigen::Isometry3d& X_WP, bool include_a
   if (table_.HeightOf(center_W) - shape_.radius < -below) {
     for (const Eigen::Vector3d& v : shape_.hull_vertices_P) {
       if (table_.HeightOf(X_WP * v) < -below) {
-        return Hit{true, 0, false, -std::min(0.0, table_.LowestHeight(shape_.hull_vertices_P, X_WP))};
+        const double lowest = table_.LowestHeight(shape_.hull_vertices_P, X_WP);
+        return Hit{true, 0, false, -std::min(0.0, lowest)};
       }
     }
   }

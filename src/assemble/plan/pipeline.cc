@@ -17,7 +17,9 @@ std::unique_ptr<disassembly::ContactExecutabilityCheck> Sequencer::MakeContactCh
   const bool same = shared_contacts_ != nullptr && shared_contacts_->options() == options &&
                     shared_contacts_->gripper() ==
                         contact::ResolveGripper(options.gripper, assembly.Diagonal());
-  if (same) return std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, shared_contacts_);
+  if (same) {
+    return std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, shared_contacts_);
+  }
   return std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, options);
 }
 

@@ -25,24 +25,27 @@ TEST(SdfTest, BoxSignAndMagnitudeWithinTheBands) {
   const auto field = SignedDistanceField::Build(box, options, nullptr);
   EXPECT_TRUE(field->sign_reliable());
   EXPECT_FALSE(field->repaired());
-  EXPECT_NEAR(field->exterior_band(), 0.03, 1e-12);
+  EXPECT_NEAR(field->exterior_band(), options.exterior_band_voxels * 0.01, 1e-12);
   const SignedDistanceField::Query query(*field);
   Rng rng(3);
-  int checked = 0;
+  int checked = 0, checked_outside = 0;
   for (int i = 0; i < 3000; ++i) {
     const Eigen::Vector3d p(rng.Uniform(-1.1, 1.1), rng.Uniform(-0.6, 0.6), rng.Uniform(-0.3, 0.3));
     const double exact = BoxSdf(p, size / 2);
     const SdfSample s = query.Evaluate(p);
-    if (exact > field->exterior_band() - 0.025 || exact < -field->interior_band() + 0.025) {
-      // Outside the bands the value is clamped but keeps its sign.
+    // A lookup reads the 8 voxel centres around p, up to 0.87 voxels away: exact within the bands
+    // less one voxel; beyond, the value is clamped but keeps its sign.
+    if (exact > field->exterior_band() - 0.01 || exact < -field->interior_band() + 0.01) {
       EXPECT_EQ(s.distance > 0, exact > 0) << p.transpose();
       continue;
     }
     ++checked;
+    if (exact > 0) ++checked_outside;
     EXPECT_NEAR(s.distance, exact, 0.5 * options.voxel_size) << p.transpose();
     EXPECT_TRUE(s.in_band);
   }
   EXPECT_GT(checked, 500);
+  EXPECT_GT(checked_outside, 50);
 }
 
 TEST(SdfTest, GradientPointsOutwardWithUnitLength) {
@@ -53,10 +56,17 @@ TEST(SdfTest, GradientPointsOutwardWithUnitLength) {
   const SignedDistanceField::Query query(*field);
   for (double angle = 0; angle < 6.28; angle += 0.5) {
     const Eigen::Vector3d radial(std::cos(angle), std::sin(angle), 0);
-    for (double r : {0.97, 1.02}) {
+    // Within a voxel of the surface every corner of the lookup is in the 2-voxel bands: unit
+    // length. At 1.5 voxels some corners read the band's edge: shorter, but still outward.
+    for (double r : {0.97, 0.985, 1.015, 1.03}) {
       const SdfSample s = query.Evaluate(r * radial + Eigen::Vector3d(0, 0, 0.1));
       EXPECT_NEAR(s.distance, r - 1.0, 0.01);
-      EXPECT_NEAR(s.gradient.norm(), 1, 0.05);
+      if (std::abs(r - 1.0) < 0.02) {
+        EXPECT_TRUE(s.in_band);
+        EXPECT_NEAR(s.gradient.norm(), 1, 0.05);
+      } else {
+        EXPECT_GT(s.gradient.norm(), 0.5);
+      }
       EXPECT_GT(s.gradient.normalized().dot(radial), 0.98);
     }
   }
@@ -71,6 +81,7 @@ TEST(SdfTest, InterpolantIsContinuousAcrossLeafBoundaries) {
   SdfOptions options;
   options.voxel_size = 0.02;
   options.exterior_band_voxels = 4;
+  options.interior_band_relative = 0.025;  // 4.3 voxels: the diagonal is 2√3
   const auto field = SignedDistanceField::Build(cylinder, options, nullptr);
   const SignedDistanceField::Query query(*field);
   const double h = options.voxel_size;

@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -17,6 +18,7 @@
 #include "assemble/geometry/mesh_penetration.h"
 #include "assemble/geometry/penetration.h"
 #include "assemble/geometry/sampling.h"
+#include "assemble/geometry/sdf.h"
 #include "assemble/physics/push_simulator.h"
 
 namespace assemble::disassembly {
@@ -276,7 +278,23 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
   m.tolerance = options.penetration_tolerance_relative * m.diagonal;
   m.clearance = options.clearance_relative * m.diagonal;
   m.parts.resize(n);
-  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) {
+  // Each part's set-up is dominated by its signed distance field, whose build time grows with the
+  // surface area in voxels and the triangle count (measured: ~0.8 µs per band voxel, ~18 µs per
+  // triangle). The parts are taken longest first from a shared counter (longest-processing-time
+  // scheduling), so the last part to start is a short one and no core idles waiting on a long one.
+  std::vector<std::size_t> order(n);
+  std::vector<double> cost(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const geometry::TriangleMesh& mesh = assembly.part(i).mesh;
+    const double voxel = mesh.Diagonal() / geometry::SdfOptions{}.resolution;
+    cost[i] = 3.2 * mesh.SurfaceArea() / (voxel * voxel) + 18.0 * mesh.faces.size();
+    order[i] = i;
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
+  std::atomic<std::size_t> next{0};
+  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t) {
+    const std::size_t i = order[next.fetch_add(1)];
     Model::PartData& pd = m.parts[i];
     const PartGeometry& g = assembly.geometry(i);
     const geometry::Part& part = assembly.part(i);

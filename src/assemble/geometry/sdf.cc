@@ -87,7 +87,7 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
   const double diagonal = mesh.Diagonal();
   const double voxel = options.voxel_size > 0 ? options.voxel_size : diagonal / options.resolution;
   const double interior_voxels =
-      std::max(3.0, options.interior_band_relative * diagonal / voxel);
+      std::max(2.0, options.interior_band_relative * diagonal / voxel);
 
   std::shared_ptr<SignedDistanceField> field(new SignedDistanceField());
   field->voxel_size_ = voxel;
@@ -147,12 +147,33 @@ SdfSample SignedDistanceField::Query::Evaluate(const Eigen::Vector3d& p) const {
                          static_cast<openvdb::Int32>(base.z()));
   double d[2][2][2];
   bool all_active = true;
-  for (int i = 0; i < 2; ++i) {
-    for (int j = 0; j < 2; ++j) {
-      for (int k = 0; k < 2; ++k) {
-        float value;
-        all_active &= accessor_->accessor.probeValue(c.offsetBy(i, j, k), value);
-        d[i][j][k] = value;
+  // Seven cells in eight of each 8³ leaf have all their corners in one leaf: read them from it
+  // by offset (one tree lookup instead of eight); the rest, and tiles, go through the accessor.
+  using Leaf = openvdb::FloatGrid::TreeType::LeafNodeType;
+  constexpr openvdb::Int32 kLast = static_cast<openvdb::Int32>(Leaf::DIM) - 1;
+  const Leaf* leaf = (c.x() & kLast) != kLast && (c.y() & kLast) != kLast && (c.z() & kLast) != kLast
+                         ? accessor_->accessor.probeConstLeaf(c)
+                         : nullptr;
+  if (leaf != nullptr) {
+    const openvdb::Index base_offset = Leaf::coordToOffset(c);
+    for (int i = 0; i < 2; ++i) {
+      for (int j = 0; j < 2; ++j) {
+        for (int k = 0; k < 2; ++k) {
+          const openvdb::Index offset =
+              base_offset + (i << (2 * Leaf::LOG2DIM)) + (j << Leaf::LOG2DIM) + k;
+          all_active &= leaf->isValueOn(offset);
+          d[i][j][k] = leaf->getValue(offset);
+        }
+      }
+    }
+  } else {
+    for (int i = 0; i < 2; ++i) {
+      for (int j = 0; j < 2; ++j) {
+        for (int k = 0; k < 2; ++k) {
+          float value;
+          all_active &= accessor_->accessor.probeValue(c.offsetBy(i, j, k), value);
+          d[i][j][k] = value;
+        }
       }
     }
   }

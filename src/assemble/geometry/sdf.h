@@ -19,10 +19,12 @@ struct SdfOptions {
   /// need no finer grid; the build time grows with the square of this.
   double resolution = 256;
   /// Narrow band outside the surface, in voxels: distances beyond it read as the band's edge.
-  double exterior_band_voxels = 3;
-  /// Band inside the surface, as a fraction of the diagonal (at least 3 voxels): the deepest
+  /// Two voxels are what OpenVDB's voxelisation computes exactly in one pass; a wider band (either
+  /// side) adds its narrow-band expansion, about 1.6x the build time at 3 voxels.
+  double exterior_band_voxels = 2;
+  /// Band inside the surface, as a fraction of the diagonal (at least 2 voxels): the deepest
   /// penetration the field measures exactly; deeper points read as the band's edge (still < 0).
-  double interior_band_relative = 0.01;
+  double interior_band_relative = 0;
 };
 
 /// Result of a signed-distance lookup: distance (positive outside, negative inside) and its

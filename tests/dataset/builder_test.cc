@@ -156,6 +156,33 @@ TEST(BuilderSlowTest, FailingBlueprintsAreRecordedAndSkipped) {
                                  "options.json: this folder was written with seed = 1");
 }
 
+TEST(BuilderSlowTest, AWorkLimitFailsABlueprintThatNeedsMorePushesAndIsRecorded) {
+  // The cup cannot leave by a straight sweep while the peg is in it: the enumeration simulates
+  // pushes, so a budget of one push stops it (reason work_limit); the stack needs none.
+  testing::TempDir dir;
+  WriteBlueprint(dir / "corpus" / "cup", CupPeg(true));
+  WriteBlueprint(dir / "corpus" / "stack", Stack(2, false));
+  BuildOptions options = SmallOptions(dir / "out", {dir / "corpus"});
+  options.max_simulations = 1;
+  const BuildSummary summary = BuildDataset(options);
+  EXPECT_EQ(summary.blueprints, 1u);
+  EXPECT_EQ(summary.failed.at("work_limit"), 1u);
+  const Dataset dataset = Dataset::Open(dir / "out");
+  ASSERT_EQ(dataset.failures().size(), 1u);
+  EXPECT_EQ(dataset.failures()[0].id, "cup");
+  EXPECT_EQ(dataset.failures()[0].reason, "work_limit");
+  EXPECT_NE(dataset.failures()[0].message.find("work limit of 1 simulated pushes"),
+            std::string::npos)
+      << dataset.failures()[0].message;
+  // The budget is a record option: a rerun with another one, or with none, is refused.
+  options.max_simulations = 2;
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(BuildDataset(options), InputError,
+                                 "options.json: this folder was written with max_simulations");
+  options.max_simulations = 0;
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(BuildDataset(options), InputError,
+                                 "this folder was written with max_simulations = 1, not (none)");
+}
+
 TEST(BuilderSlowTest, SameResultForAnyNumberOfThreadsAndSeedsMatter) {
   testing::TempDir dir;
   WriteBlueprint(dir / "corpus" / "cup3", CupPeg(true));

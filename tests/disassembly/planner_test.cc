@@ -472,5 +472,40 @@ TEST(DisassemblyTest, RememberedAttemptsGiveTheSameGraphWithFewerSimulations) {
   ExpectPathsCollisionFree(assembly, *with.oracle, with.result);
 }
 
+TEST(DisassemblyTest, AWorkLimitStopsAtTheSamePushOnOneOrTwoThreads) {
+  // The cup, pin, cap and side block above: the full enumeration simulates many pushes. A budget
+  // below that stops it with kWorkLimit, checked between rounds of questions, so one thread and
+  // two stop after the same pushes with the same states; without a budget it is solved.
+  const Assembly assembly = testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
+                                                        {"pin", Peg(-10, 10)},
+                                                        {"cap", Box({-20, -20, 10}, {20, 20, 15})},
+                                                        {"side", Box({20.1, -20, -15}, {30, 20, 10})}});
+  RemovalOptions removal;
+  removal.use_physics = true;
+  const PhysicsRemovalOracle oracle(assembly, removal);
+  PlannerOptions options;
+  options.enumerate_all = true;
+  const DisassemblyResult full = PlanDisassembly(assembly, oracle, AlwaysExecutable(), options);
+  ASSERT_EQ(full.status, PlanStatus::kSolved) << full.message;
+  ASSERT_GT(full.stats.simulations, 4u);
+  options.max_simulations = full.stats.simulations / 2;
+  auto limited = [&](int threads) {
+    const tbb::global_control control(tbb::global_control::max_allowed_parallelism, threads);
+    const PhysicsRemovalOracle fresh(assembly, removal);  // no cache carried over
+    return PlanDisassembly(assembly, fresh, AlwaysExecutable(), options);
+  };
+  const DisassemblyResult one = limited(1), two = limited(2);
+  for (const DisassemblyResult* r : {&one, &two}) {
+    EXPECT_EQ(r->status, PlanStatus::kWorkLimit);
+    EXPECT_NE(r->message.find("work limit"), std::string::npos) << r->message;
+    EXPECT_GE(r->stats.simulations, options.max_simulations);
+    EXPECT_LT(r->stats.simulations, full.stats.simulations);
+  }
+  EXPECT_EQ(one.stats.simulations, two.stats.simulations);
+  EXPECT_EQ(one.stats.oracle_calls, two.stats.oracle_calls);
+  EXPECT_EQ(one.stats.states, two.stats.states);
+  EXPECT_STREQ(ToString(PlanStatus::kWorkLimit), "work-limit");
+}
+
 }  // namespace
 }  // namespace assemble::disassembly

@@ -36,6 +36,10 @@ Runner AddDatasetCommand(CLI::App& app) {
                   "Seconds per blueprint for the enumeration (default 120)");
   cmd->add_option("--max-states", o.max_states,
                   "States per blueprint before giving up (default 200000)");
+  cmd->add_option("--max-simulations", o.max_simulations,
+                  "Pushes simulated per blueprint before giving up (reason work_limit); unlike "
+                  "--time-limit it stops a blueprint at the same point on any machine and any "
+                  "number of threads or ranks (default 0: no limit)");
   cmd->add_option(
       "--test-count", args->test_count,
       "Blueprints held out for testing (default 500, or a tenth of the corpus when smaller)");

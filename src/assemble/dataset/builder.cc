@@ -75,13 +75,16 @@ std::string FamilyOf(const fs::path& folder) {
 
 // The options that change what a blueprint's record holds: a rerun must use the same ones.
 json RecordOptions(const BuildOptions& o) {
-  return {{"seed", o.seed},
-          {"time_limit_s", o.time_limit_s},
-          {"max_states", o.max_states},
-          {"target_points", o.target_points},
-          {"part_points", o.part_points},
-          {"max_samples_per_blueprint", o.max_samples_per_blueprint},
-          {"chain_pushes", o.chain_pushes}};
+  json j = {{"seed", o.seed},
+            {"time_limit_s", o.time_limit_s},
+            {"max_states", o.max_states},
+            {"target_points", o.target_points},
+            {"part_points", o.part_points},
+            {"max_samples_per_blueprint", o.max_samples_per_blueprint},
+            {"chain_pushes", o.chain_pushes}};
+  // Only when set, so that folders written before the option existed still resume without it.
+  if (o.max_simulations > 0) j["max_simulations"] = o.max_simulations;
+  return j;
 }
 
 // Keeps `keep` of the record's states, chosen with the blueprint's seed (partial Fisher–Yates),
@@ -204,6 +207,7 @@ BlueprintOutcome ProcessBlueprint(const BlueprintSource& source, const BuildOpti
     planner.enumerate_all = true;
     planner.time_limit_s = options.time_limit_s;
     planner.max_states = options.max_states;
+    planner.max_simulations = options.max_simulations;
     const disassembly::DisassemblyResult result =
         disassembly::PlanDisassembly(assembly, oracle, disassembly::AlwaysExecutable{}, planner);
     switch (result.status) {
@@ -215,6 +219,8 @@ BlueprintOutcome ProcessBlueprint(const BlueprintSource& source, const BuildOpti
         return fail("time_limit", result.message);
       case disassembly::PlanStatus::kStateLimit:
         return fail("state_limit", result.message);
+      case disassembly::PlanStatus::kWorkLimit:
+        return fail("work_limit", result.message);
       case disassembly::PlanStatus::kInterrupted:
         outcome.status = BlueprintOutcome::Status::kInterrupted;
         outcome.seconds = watch.ElapsedSeconds();
@@ -275,6 +281,14 @@ std::vector<std::size_t> PrepareRun(const BuildOptions& options,
             "give another -o folder",
             options_path.string(), key, earlier.contains(key) ? earlier[key].dump() : "(none)",
             value.dump()));
+      }
+    }
+    for (const auto& [key, value] : earlier.items()) {  // a budget set then, unset now
+      if (!wanted.contains(key)) {
+        throw InputError(fmt::format(
+            "{}: this folder was written with {} = {}, not (none); rerun with the same options or "
+            "give another -o folder",
+            options_path.string(), key, value.dump()));
       }
     }
   } else {

@@ -21,6 +21,10 @@ struct BuildOptions {
   std::uint64_t seed = 1;
   double time_limit_s = 120;  ///< per blueprint, for the enumeration
   std::size_t max_states = 200000;
+  /// Pushes simulated per blueprint before it fails with `work_limit` (0: no limit). Unlike the
+  /// time limit, the same blueprint stops at the same point on any machine and thread count
+  /// (PlannerOptions::max_simulations).
+  std::size_t max_simulations = 0;
   std::optional<std::size_t> test_count;  ///< default: TestCount's rule
   std::size_t target_points = 1024;
   std::size_t part_points = 512;

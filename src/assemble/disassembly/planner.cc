@@ -28,6 +28,8 @@ const char* ToString(PlanStatus status) {
       return "state-limit";
     case PlanStatus::kTimeLimit:
       return "time-limit";
+    case PlanStatus::kWorkLimit:
+      return "work-limit";
     case PlanStatus::kInterrupted:
       return "interrupted";
   }
@@ -255,6 +257,11 @@ class Search {
     } else if (result_->stats.states > options_.max_states) {
       abort_status_ = PlanStatus::kStateLimit;
       result_->message = fmt::format("state limit of {} reached", options_.max_states);
+    } else if (options_.max_simulations > 0 &&
+               result_->stats.simulations >= options_.max_simulations) {
+      abort_status_ = PlanStatus::kWorkLimit;
+      result_->message = fmt::format("work limit of {} simulated pushes reached (after {})",
+                                     options_.max_simulations, result_->stats.simulations);
     }
     return abort_status_.has_value();
   }

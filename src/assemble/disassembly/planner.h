@@ -29,6 +29,10 @@ struct PlannerOptions {
   bool enumerate_all = false;
   double time_limit_s = 120;
   std::size_t max_states = 200000;
+  /// Pushes simulated before giving up (0: no limit). A work budget, unlike time_limit_s: it is
+  /// checked between rounds of oracle questions, whose pushes do not depend on the threads or the
+  /// machine's load, so a blueprint stops at the same point everywhere.
+  std::size_t max_simulations = 0;
   /// Print a progress bar on a terminal.
   bool show_progress = false;
   /// Remember each failed sweep and push with the parts it came near (AttemptMemory), so that
@@ -37,7 +41,7 @@ struct PlannerOptions {
   bool remember_attempts = true;
 };
 
-enum class PlanStatus { kSolved, kNoSolution, kStateLimit, kTimeLimit, kInterrupted };
+enum class PlanStatus { kSolved, kNoSolution, kStateLimit, kTimeLimit, kWorkLimit, kInterrupted };
 const char* ToString(PlanStatus status);
 
 /// One reachable state of the search (enumeration mode).

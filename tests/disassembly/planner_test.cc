@@ -476,10 +476,11 @@ TEST(DisassemblyTest, AWorkLimitStopsAtTheSamePushOnOneOrTwoThreads) {
   // The cup, pin, cap and side block above: the full enumeration simulates many pushes. A budget
   // below that stops it with kWorkLimit, checked between rounds of questions, so one thread and
   // two stop after the same pushes with the same states; without a budget it is solved.
-  const Assembly assembly = testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
-                                                        {"pin", Peg(-10, 10)},
-                                                        {"cap", Box({-20, -20, 10}, {20, 20, 15})},
-                                                        {"side", Box({20.1, -20, -15}, {30, 20, 10})}});
+  const Assembly assembly =
+      testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
+                                  {"pin", Peg(-10, 10)},
+                                  {"cap", Box({-20, -20, 10}, {20, 20, 15})},
+                                  {"side", Box({20.1, -20, -15}, {30, 20, 10})}});
   RemovalOptions removal;
   removal.use_physics = true;
   const PhysicsRemovalOracle oracle(assembly, removal);

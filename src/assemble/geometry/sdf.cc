@@ -151,9 +151,9 @@ SdfSample SignedDistanceField::Query::Evaluate(const Eigen::Vector3d& p) const {
   // by offset (one tree lookup instead of eight); the rest, and tiles, go through the accessor.
   using Leaf = openvdb::FloatGrid::TreeType::LeafNodeType;
   constexpr openvdb::Int32 kLast = static_cast<openvdb::Int32>(Leaf::DIM) - 1;
-  const Leaf* leaf = (c.x() & kLast) != kLast && (c.y() & kLast) != kLast && (c.z() & kLast) != kLast
-                         ? accessor_->accessor.probeConstLeaf(c)
-                         : nullptr;
+  const bool one_leaf =
+      (c.x() & kLast) != kLast && (c.y() & kLast) != kLast && (c.z() & kLast) != kLast;
+  const Leaf* leaf = one_leaf ? accessor_->accessor.probeConstLeaf(c) : nullptr;
   if (leaf != nullptr) {
     const openvdb::Index base_offset = Leaf::coordToOffset(c);
     for (int i = 0; i < 2; ++i) {

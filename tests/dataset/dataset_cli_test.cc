@@ -39,6 +39,14 @@ TEST(DatasetCliTest, BadInputExitsTwoWithOneLine) {
                  "--test-count");
   // Options CLI11 cannot parse are usage errors: exit 2 too.
   EXPECT_EQ(RunCommand(Assemble("dataset " + corpus + out + " --threads many")).exit_code, 2);
+  // A negative count is refused, not read as the largest unsigned value (no limit at all).
+  for (const std::string option : {"--max-simulations", "--max-states", "--threads"}) {
+    const CommandResult r = RunCommand(Assemble("dataset " + corpus + out + " " + option + " -1"));
+    EXPECT_EQ(r.exit_code, 2) << option;
+    EXPECT_NE(r.err.find(option + ": expected a whole number >= 0, got -1"), std::string::npos)
+        << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "options.json"));
   EXPECT_EQ(RunCommand(Assemble("dataset " + corpus)).exit_code, 2);  // no -o
   // An unreadable blueprint description stops the run before any work.
   testing::WriteFile(dir / "corpus" / "cup2" / "blueprint.json", "{\"family\": [");

@@ -11,6 +11,19 @@
 #include "assemble/dataset/mpi_driver.h"
 
 namespace assemble::cli {
+namespace {
+
+// The unsigned options' check: CLI11 reads "-1" into one as its largest value (a state limit of
+// 2^64 - 1), so anything but digits is refused before the conversion.
+const CLI::Validator kCount(
+    [](std::string& text) {
+      return !text.empty() && text.find_first_not_of("0123456789") == std::string::npos
+                 ? std::string()
+                 : "expected a whole number >= 0, got " + text;
+    },
+    "COUNT");
+
+}  // namespace
 
 Runner AddDatasetCommand(CLI::App& app) {
   struct Args {
@@ -35,22 +48,29 @@ Runner AddDatasetCommand(CLI::App& app) {
   cmd->add_option("--time-limit", o.time_limit_s,
                   "Seconds per blueprint for the enumeration (default 120)");
   cmd->add_option("--max-states", o.max_states,
-                  "States per blueprint before giving up (default 200000)");
+                  "States per blueprint before giving up (default 200000)")
+      ->check(kCount);
   cmd->add_option("--max-simulations", o.max_simulations,
                   "Pushes simulated per blueprint before giving up (reason work_limit); unlike "
                   "--time-limit it stops a blueprint at the same point on any machine and any "
-                  "number of threads or ranks (default 0: no limit)");
+                  "number of threads or ranks (default 0: no limit)")
+      ->check(kCount);
   cmd->add_option(
       "--test-count", args->test_count,
       "Blueprints held out for testing (default 500, or a tenth of the corpus when smaller)");
-  cmd->add_option("--target-points", o.target_points, "Points in the target cloud (default 1024)");
-  cmd->add_option("--part-points", o.part_points, "Points per part cloud (default 512)");
+  cmd->add_option("--target-points", o.target_points, "Points in the target cloud (default 1024)")
+      ->check(kCount);
+  cmd->add_option("--part-points", o.part_points, "Points per part cloud (default 512)")
+      ->check(kCount);
   cmd->add_option("--max-samples-per-blueprint", o.max_samples_per_blueprint,
                   "Keep at most K feasible partial assemblies per blueprint, chosen with its seed "
-                  "(default 0: all)");
-  cmd->add_option("--threads", o.threads, "Worker threads per process (default 0: every core)");
+                  "(default 0: all)")
+      ->check(kCount);
+  cmd->add_option("--threads", o.threads, "Worker threads per process (default 0: every core)")
+      ->check(kCount);
   cmd->add_option("--shard-blueprints", o.shard_blueprints,
-                  "Blueprints per shard file (default 1024)");
+                  "Blueprints per shard file (default 1024)")
+      ->check(kCount);
   cmd->add_flag("--no-chain", [&o](std::int64_t) { o.chain_pushes = false; },
                 "Single pushes only, no second push from where one stopped (the labels of "
                 "datasets made before chained pushes)");

@@ -147,8 +147,9 @@ SdfSample SignedDistanceField::Query::Evaluate(const Eigen::Vector3d& p) const {
                          static_cast<openvdb::Int32>(base.z()));
   double d[2][2][2];
   bool all_active = true;
-  // Seven cells in eight of each 8³ leaf have all their corners in one leaf: read them from it
-  // by offset (one tree lookup instead of eight); the rest, and tiles, go through the accessor.
+  // A cell whose corners are all in one 8³ leaf (7 positions in 8 along each axis: 343 of 512)
+  // reads them from it by offset (one tree lookup instead of eight); the rest, and tiles, go
+  // through the accessor.
   using Leaf = openvdb::FloatGrid::TreeType::LeafNodeType;
   constexpr openvdb::Int32 kLast = static_cast<openvdb::Int32>(Leaf::DIM) - 1;
   const bool one_leaf =

@@ -354,25 +354,21 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     // panel standing on its edge), flagged marginal.
     const StablePlacement* narrow = nullptr;
     if (options.graspable) {
-      bool found = false;
-      for (const StablePlacement& p : placements) {
-        if (p.com_to_edge < margin) continue;
-        if (options.graspable(i, p.R_WP)) {
-          chosen = &p;
-          found = true;
-          break;
+      // The most stable placement that `eligible` admits and that leaves a grasp.
+      const auto first_graspable = [&](const auto& eligible) -> const StablePlacement* {
+        for (const StablePlacement& p : placements) {
+          if (eligible(p) && options.graspable(i, p.R_WP)) return &p;
         }
-      }
-      for (std::size_t k = 0; k < placements.size() && !found; ++k) {
-        const StablePlacement& p = placements[k];
-        if (p.com_to_edge >= margin || p.com_to_edge <= 0 ||
-            std::atan(p.stability()) < options.narrow_min_tip_angle) {
-          continue;
-        }
-        if (options.graspable(i, p.R_WP)) {
-          narrow = &p;
-          found = true;
-        }
+        return nullptr;
+      };
+      if (const StablePlacement* p = first_graspable(
+              [&](const StablePlacement& q) { return q.com_to_edge >= margin; })) {
+        chosen = p;
+      } else {
+        narrow = first_graspable([&](const StablePlacement& q) {
+          return q.com_to_edge < margin && q.com_to_edge > 0 &&
+                 std::atan(q.stability()) >= options.narrow_min_tip_angle;
+        });
       }
     }
     if (narrow != nullptr) {

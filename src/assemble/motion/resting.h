@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <functional>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -88,7 +89,7 @@ struct RestingOptions {
   /// that does (a thin panel standing on its edge, as it stands in the assembly) is taken, the
   /// most stable first, if the part must be tipped by at least this angle (radians) before it
   /// falls; status kMarginal. Parts balanced more finely than this keep the most stable placement.
-  double narrow_min_tip_angle = 2.0 * 3.14159265358979323846 / 180;
+  double narrow_min_tip_angle = 2.0 * std::numbers::pi / 180;
 };
 
 struct RestingPose {

@@ -171,6 +171,56 @@ TEST(MotionPlannerTest, AToolReachKeepsTheTurningPartHighAndEndsAsAsked) {
   }
 }
 
+TEST(MotionPlannerTest, AHeldToolIsKeptClearOfTheTableAndThePartsAlongTheFreeSpaceMotion) {
+  // The block (13 × 13 × 10) held by a tool: a 70 mm bar, 4 mm thick, 6 mm above its top, across
+  // the block and out over the peg's side, and a finger from the bar down the block's side to
+  // 2 mm above its bottom. Planned for the block alone the motion never looks at the tool; held,
+  // every pose of the free-space motion keeps the tool's vertices above the table and its mesh off
+  // the plate and the peg, and the validity step respects the 4 mm bar.
+  const PegScene scene;
+  const geometry::Assembly& assembly = scene.assembly;
+  const std::vector<Eigen::Isometry3d> rest = ComputeRestingPoses(assembly).X_WP_rest();
+  const Eigen::AlignedBox3d block = assembly.part(2).mesh.Bounds();
+  const double top = block.max().z(), bottom = block.min().z();
+  const Eigen::Vector3d mid = block.center();
+  AttachedTool tool;
+  tool.mesh_P = Box({mid.x() - 35, mid.y() - 5, top + 6}, {mid.x() + 35, mid.y() + 5, top + 10});
+  tool.mesh_P.Append(Box({block.max().x() + 1, mid.y() - 5, bottom + 2},
+                         {block.max().x() + 5, mid.y() + 5, top + 6}));
+  tool.thinnest = 4;
+  MotionOptions options = TestOptions();
+  options.only_steps = {2};
+  options.tools.resize(3);
+  options.tools[2] = tool;
+  const MotionPlan plan = PlanMotions(assembly, scene.order, scene.removal_paths, rest, options);
+  const Motion& motion = plan.motions[2];
+  ASSERT_EQ(motion.status, MotionStatus::kSolved) << motion.message;
+  ExpectCollisionFree(assembly, motion, rest, 0.0, 0.1, 1e-3);
+  EXPECT_LE(motion.validity_step, options.resolution_fraction * 4 + 1e-12);
+  const geometry::CollisionMesh tool_mesh(tool.mesh_P);
+  for (std::size_t i = 0; i <= motion.insertion_begin; ++i) {
+    const Eigen::Isometry3d& X = motion.path_W[i];
+    for (const Eigen::Vector3d& v : tool.mesh_P.vertices) {
+      EXPECT_GE((X * v).z(), -1e-9) << "pose " << i;
+    }
+    for (std::size_t q : {0u, 1u}) {
+      EXPECT_FALSE(geometry::Collide(tool_mesh, X, assembly.geometry(q).collision_mesh(),
+                                     assembly.part(q).X_WP)
+                       .collides)
+          << "pose " << i << " against " << assembly.part(q).id;
+    }
+  }
+  // A tool reaching below the resting block is in the table at the start.
+  AttachedTool low = tool;
+  low.mesh_P = Box({block.max().x() + 1, mid.y() - 5, bottom - 3},
+                   {block.max().x() + 5, mid.y() + 5, top});
+  options.tools[2] = low;
+  const Motion blocked =
+      PlanMotions(assembly, scene.order, scene.removal_paths, rest, options).motions[2];
+  EXPECT_EQ(blocked.status, MotionStatus::kStartInCollision);
+  EXPECT_NE(blocked.message.find("the table (the tool"), std::string::npos) << blocked.message;
+}
+
 TEST(MotionPlannerTest, PegEntersItsHoleOnlyThroughTheReversedRemoval) {
   const PegScene scene;
   const geometry::Assembly& assembly = scene.assembly;

@@ -170,6 +170,13 @@ TEST(RestingTest, TheGraspTieBreakPicksTheMostStablePlacementThatLeavesAGrasp) {
   options.graspable = [](std::size_t, const Eigen::Matrix3d&) { return false; };
   const RestingLayout none = ComputeRestingPoses(assembly, options);
   EXPECT_TRUE(none.poses[post].X_WP.linear().isApprox(plain.poses[post].X_WP.linear()));
+  // ... and it says so, for every part (none passes the test).
+  EXPECT_EQ(none.poses[post].status, RestingStatus::kComputed);
+  EXPECT_NE(none.poses[post].message.find("no stable hull face leaves a grasp"), std::string::npos)
+      << none.poses[post].message;
+  EXPECT_TRUE(std::any_of(none.warnings.begin(), none.warnings.end(), [](const std::string& w) {
+    return w.find("part post: no stable hull face leaves a grasp") != std::string::npos;
+  }));
 }
 
 TEST(RestingTest, ANarrowPlacementIsTakenOnlyWhenNoStableOneLeavesAGraspAndItStandsWell) {

@@ -176,6 +176,7 @@ struct StepInput {
   std::vector<std::size_t> assembled;
   std::vector<std::size_t> resting;
   const std::vector<Eigen::Isometry3d>* removal_path;
+  const AttachedTool* tool;  // null: none
 };
 
 // One planning attempt for one step at a validity step of `fraction` × the thinnest width, with
@@ -186,15 +187,34 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
                    int attempt, double fraction, double budget_s) {
   const std::size_t part = input.part;
   const std::string& id = assembly.part(part).id;
-  const PartShape& shape = shapes[part];
+  // With a tool, the moving body is the part and the tool: its shape (hull, centre, radius) for
+  // the table, the metric and the planning frame; the part's own width and the tool's thinnest
+  // solid for the validity step.
+  const AttachedTool* tool = input.tool;
+  std::vector<PartShape> with_tool;
+  if (tool) {
+    with_tool = shapes;
+    geometry::TriangleMesh body = assembly.part(part).mesh;
+    body.Append(tool->mesh_P);
+    with_tool[part] = internal::ShapeOf(body);
+  }
+  const std::vector<PartShape>& moving_shapes = tool ? with_tool : shapes;
+  const PartShape& shape = moving_shapes[part];
   const double diagonal = assembly.Diagonal();
   Motion motion;
   motion.part = part;
   motion.static_parts = input.assembled;
   motion.resting_parts = input.resting;
-  const Scene scene(assembly, shapes, part, table, options.table_clearance_relative * diagonal,
-                    input.assembled, input.resting, X_WP_rest);
-  const double step = internal::ValidityStep(shape, scene.ObstacleWidths(), fraction);
+  Scene scene(assembly, moving_shapes, part, table, options.table_clearance_relative * diagonal,
+              input.assembled, input.resting, X_WP_rest);
+  std::vector<double> widths = scene.ObstacleWidths();
+  if (tool) {
+    scene.AttachTool(tool->mesh_P);
+    widths.push_back(shapes[part].width);
+    widths.push_back(tool->thinnest);
+  }
+  const double reach = tool ? 0.0 : options.tool_reach;
+  const double step = internal::ValidityStep(shape, widths, fraction);
   motion.validity_step = step;
   const auto failed = [&](MotionStatus status, std::string message) {
     motion.status = status;
@@ -238,7 +258,7 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
   // that is free, so that RRT-Connect may turn the part any way at once without bringing it back
   // down to the table; else at least the validity step and 1 % of the diagonal.
   const double low_lift = std::max(step, 0.01 * diagonal);
-  const double lift = std::max({low_lift, shape.radius, options.tool_reach});
+  const double lift = std::max({low_lift, shape.radius, reach});
   const auto lifted = [&](const Eigen::Isometry3d& X, bool include_assembled,
                           bool high) -> Eigen::Isometry3d {
     for (const double height : {high ? lift : low_lift, low_lift}) {
@@ -260,10 +280,8 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
       goal_height < low_lift || (removal.empty() && goal_height < lift)
           ? lifted(X_goal, true, removal.empty())
           : X_goal;
-  if (options.tool_reach > 0 && options.descend_onto_insertion && !removal.empty() &&
-      goal_height < options.tool_reach) {
-    const Eigen::Isometry3d X_up =
-        Eigen::Translation3d((options.tool_reach - goal_height) * table.up_W) * X_goal;
+  if (reach > 0 && options.descend_onto_insertion && !removal.empty() && goal_height < reach) {
+    const Eigen::Isometry3d X_up = Eigen::Translation3d((reach - goal_height) * table.up_W) * X_goal;
     if (!SegmentHit(scene, shape, X_goal, X_up, step, true)) X_free_goal = X_up;
   }
   // With a tool: every free-space state keeps the part's lowest point the tool's reach above the
@@ -273,7 +291,6 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
   // low to an insertion start that is not lifted. A vertical lift or descent meets the rule with
   // room to spare.
   const double start_low = lowest(X_free_start), goal_low = lowest(X_free_goal);
-  const double reach = options.tool_reach;
   const auto high_enough = [&, reach, start_low, goal_low](const Eigen::Isometry3d& X) {
     if (reach <= 0) return true;
     const double asked =
@@ -405,7 +422,8 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
   motion.insertion_begin = motion.path_W.size() - 1;
   for (std::size_t i = removal.size() - std::min<std::size_t>(removal.size(), 1); i-- > 0;) {
     motion.path_W.push_back(removal[i]);
-    motion.insertion_length += internal::PlanningDistance(shape, removal[i + 1], removal[i]);
+    motion.insertion_length +=
+        internal::PlanningDistance(shapes[part], removal[i + 1], removal[i]);
   }
   motion.path_W.back() = assembly.part(part).X_WP;
 
@@ -502,7 +520,9 @@ MotionPlan PlanMotions(const geometry::Assembly& assembly, const std::vector<std
                     part,
                     {order.begin(), order.begin() + static_cast<std::ptrdiff_t>(k)},
                     {order.begin() + static_cast<std::ptrdiff_t>(k) + 1, order.end()},
-                    &removal};
+                    &removal,
+                    k < options.tools.size() && !options.tools[k].empty() ? &options.tools[k]
+                                                                          : nullptr};
     steps.push_back(std::move(input));
   }
   InitOmpl();

@@ -23,6 +23,13 @@ enum class MotionStatus {
 };
 const char* ToString(MotionStatus status);  ///< "solved", "start in collision", …
 
+/// A tool rigidly attached to the moving part: the gripper holding it (contact::GripperMesh).
+struct AttachedTool {
+  geometry::TriangleMesh mesh_P;  ///< closed, in the part frame; empty: no tool
+  double thinnest = 0;            ///< width of its thinnest solid (bounds the validity step)
+  bool empty() const { return mesh_P.empty(); }
+};
+
 struct MotionOptions {
   /// Same seed, same motions (for solutions found within the time budget).
   std::uint64_t seed = 1;
@@ -61,6 +68,15 @@ struct MotionOptions {
   /// Steps (indices into the order) to plan; empty: all. The others are left unsolved with the
   /// message "not planned in this call".
   std::vector<std::size_t> only_steps;
+  /// Per step (an index into the order; steps past the end, or an empty tool: none), the tool
+  /// holding the part. With one, every check of the planner (the resting pose, the insertion
+  /// against the table and the resting parts, the lifts, RRT-Connect, the descent) also keeps the
+  /// tool clear: none of its vertices below the table, its mesh crossing no resting or assembled
+  /// part. Its thinnest solid bounds the validity step, the planning metric is that of part and
+  /// tool together, and tool_reach is not used (the tool itself is checked). The independent check
+  /// (CheckMotion) covers the part only; the contact level checks the gripper along the whole
+  /// motion afterwards.
+  std::vector<AttachedTool> tools;
   /// Plan the parts' motions in parallel (TBB). The answer is the same either way.
   bool parallel = true;
 };

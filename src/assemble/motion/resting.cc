@@ -353,6 +353,7 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     // leaves a grasp and still has to be tipped by narrow_min_tip_angle before it falls (a thin
     // panel standing on its edge), flagged marginal.
     const StablePlacement* narrow = nullptr;
+    bool none_graspable = false;  // a graspability test that no placement passes
     if (options.graspable) {
       // The most stable placement that `eligible` admits and that leaves a grasp.
       const auto first_graspable = [&](const auto& eligible) -> const StablePlacement* {
@@ -369,6 +370,7 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
           return q.com_to_edge < margin && q.com_to_edge > 0 &&
                  std::atan(q.stability()) >= options.narrow_min_tip_angle;
         });
+        none_graspable = narrow == nullptr;
       }
     }
     if (narrow != nullptr) {
@@ -383,6 +385,11 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
       R_WP = chosen->R_WP;
       pose.stability = chosen->stability();
       if (!rejected) pose.status = RestingStatus::kComputed;
+      if (none_graspable) {
+        pose.message =
+            "no stable hull face leaves a grasp (the graspability test); it rests on its most "
+            "stable one";
+      }
     } else if (!placements.empty() && placements.front().com_to_edge > 0) {
       R_WP = placements.front().R_WP;
       pose.stability = placements.front().stability();

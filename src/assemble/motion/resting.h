@@ -81,7 +81,8 @@ struct RestingOptions {
   double workspace_radius_relative = 3.0;
   /// The tie-break: when set, a part rests on the most stable placement (among those
   /// that keep the centre of mass inside by the margin) for which this returns true, i.e. one
-  /// that leaves a feasible grasp; the most stable one when none does. Called with the part and
+  /// that leaves a feasible grasp; the most stable one when none does (with a message saying
+  /// so, also in the layout's warnings). Called with the part and
   /// the placement's rotation R_WP (the part then sits on the table with its lowest point on the
   /// plane). Must be thread-safe.
   std::function<bool(std::size_t part, const Eigen::Matrix3d& R_WP)> graspable = nullptr;
@@ -96,7 +97,9 @@ struct RestingPose {
   Eigen::Isometry3d X_WP = Eigen::Isometry3d::Identity();
   RestingStatus status = RestingStatus::kComputed;
   double stability = 0;  ///< StablePlacement::stability of the face it rests on (0: unknown)
-  std::string message;   ///< why a fallback was taken (empty for kGiven / kComputed)
+  /// Why a fallback was taken: empty for kGiven and kComputed, except a kComputed pose for which
+  /// no placement passed `graspable` (the most stable one is taken, and this says so).
+  std::string message;
 };
 
 /// Where every part waits on the table before it is assembled.

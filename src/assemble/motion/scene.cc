@@ -54,9 +54,30 @@ double ValidityStep(const PartShape& moving, const std::vector<double>& obstacle
 }
 
 std::string Hit::Describe(const geometry::Assembly& assembly) const {
+  if (tool) {
+    if (table) return fmt::format("the table (the tool, {:.3g} below its plane)", depth);
+    return fmt::format("part {} at its {} pose (the tool)", assembly.part(part).id,
+                       assembled ? "assembled" : "resting");
+  }
   if (table) return fmt::format("the table ({:.3g} below its plane)", depth);
   return fmt::format("part {} at its {} pose", assembly.part(part).id,
                      assembled ? "assembled" : "resting");
+}
+
+struct Scene::Tool {
+  explicit Tool(const geometry::TriangleMesh& mesh_P) : mesh(mesh_P) {
+    Eigen::AlignedBox3d box;
+    for (const Eigen::Vector3d& v : mesh_P.vertices) box.extend(v);
+    center_P = box.center();
+    for (const Eigen::Vector3d& v : mesh_P.vertices) radius = std::max(radius, (v - center_P).norm());
+  }
+  geometry::CollisionMesh mesh;
+  Eigen::Vector3d center_P = Eigen::Vector3d::Zero();
+  double radius = 0;
+};
+
+void Scene::AttachTool(const geometry::TriangleMesh& tool_P) {
+  tool_ = tool_P.empty() ? nullptr : std::make_shared<const Tool>(tool_P);
 }
 
 Scene::Scene(const geometry::Assembly& assembly, const std::vector<PartShape>& shapes,
@@ -82,14 +103,22 @@ Scene::Scene(const geometry::Assembly& assembly, const std::vector<PartShape>& s
 std::optional<Hit> Scene::FirstHit(const Eigen::Isometry3d& X_WP, bool include_assembled,
                                    double table_allowance) const {
   const double below = table_clearance_ + table_allowance;
+  const Eigen::Vector3d center_W = X_WP * shape_.center_P;
+  // The tool first: strictly above the plane (its vertices; the tool's solids are boxes). The
+  // moving shape's hull is that of part and tool, so a hull vertex below it after this test is
+  // the part's.
+  const Eigen::Vector3d tool_center_W = tool_ ? (X_WP * tool_->center_P).eval() : center_W;
+  if (tool_ && table_.HeightOf(tool_center_W) - tool_->radius < 0) {
+    const double lowest = table_.LowestHeight(tool_->mesh.mesh().vertices, X_WP);
+    if (lowest < 0) return Hit{true, 0, false, -lowest, true};
+  }
   // The table is a half space: the part is below it when any hull vertex is (exact for the hull,
   // and cheaper and tighter than a box mesh in FCL).
-  const Eigen::Vector3d center_W = X_WP * shape_.center_P;
   if (table_.HeightOf(center_W) - shape_.radius < -below) {
     for (const Eigen::Vector3d& v : shape_.hull_vertices_P) {
       if (table_.HeightOf(X_WP * v) < -below) {
         const double lowest = table_.LowestHeight(shape_.hull_vertices_P, X_WP);
-        return Hit{true, 0, false, -std::min(0.0, lowest)};
+        return Hit{true, 0, false, -std::min(0.0, lowest), false};
       }
     }
   }
@@ -97,10 +126,13 @@ std::optional<Hit> Scene::FirstHit(const Eigen::Isometry3d& X_WP, bool include_a
   const geometry::CollisionRequest any{1, false};
   for (const Obstacle& o : obstacles_) {
     if (!include_assembled && o.assembled) continue;
-    // Broad phase: the part's bounding sphere against the obstacle's world box.
-    if (o.box_W.exteriorDistance(center_W) > shape_.radius) continue;
-    if (geometry::Collide(moving, X_WP, *o.mesh, o.X_WO, any).collides)
-      return Hit{false, o.part, o.assembled, 0};
+    // Broad phase: the part's (the tool's) bounding sphere against the obstacle's world box.
+    if (o.box_W.exteriorDistance(center_W) <= shape_.radius &&
+        geometry::Collide(moving, X_WP, *o.mesh, o.X_WO, any).collides)
+      return Hit{false, o.part, o.assembled, 0, false};
+    if (tool_ && o.box_W.exteriorDistance(tool_center_W) <= tool_->radius &&
+        geometry::Collide(tool_->mesh, X_WP, *o.mesh, o.X_WO, any).collides)
+      return Hit{false, o.part, o.assembled, 0, true};
   }
   return std::nullopt;
 }

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,6 +40,7 @@ struct Hit {
   std::size_t part = 0;
   bool assembled = false;  ///< the part is at its assembled pose (else resting)
   double depth = 0;        ///< table hits: how far the lowest hull vertex is below the plane
+  bool tool = false;       ///< the attached tool hit it, not the part
   std::string Describe(const geometry::Assembly& assembly) const;
 };
 
@@ -58,6 +60,11 @@ class Scene {
   /// that much further below the table (the insertion, which may slide along it).
   std::optional<Hit> FirstHit(const Eigen::Isometry3d& X_WP, bool include_assembled = true,
                               double table_allowance = 0) const;
+
+  /// A tool moving with the part (part frame, closed mesh; kept by copy): FirstHit then also
+  /// reports a tool vertex below the table plane (no clearance, as the contact level's test) and
+  /// the tool's mesh crossing an obstacle's.
+  void AttachTool(const geometry::TriangleMesh& tool_P);
 
   /// Convex-hull widths of every obstacle part.
   std::vector<double> ObstacleWidths() const;
@@ -81,6 +88,8 @@ class Scene {
   std::vector<std::size_t> assembled_;
   const std::vector<PartShape>& shapes_;
   std::vector<Obstacle> obstacles_;
+  struct Tool;
+  std::shared_ptr<const Tool> tool_;  // null: no tool
 };
 
 /// Lerp of the translation, slerp of the rotation (the motion format's interpolation), t ∈ [0, 1].

@@ -7,7 +7,9 @@
 #include <cmath>
 #include <limits>
 
+#include "assemble/common/log.h"
 #include "assemble/common/timer.h"
+#include "assemble/contact/grasp.h"
 #include "assemble/disassembly/contact_check.h"
 
 namespace assemble::plan {
@@ -104,19 +106,14 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   resting_options.seed = options.seed;
   std::vector<std::size_t> position(assembly.num_parts(), 0);
   for (std::size_t k = 0; k < sequence.order.size(); ++k) position[sequence.order[k]] = k;
-  resting_options.graspable = [&](std::size_t part, const Eigen::Matrix3d& R_WP) {
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = R_WP;
-    double lowest = std::numeric_limits<double>::infinity();
-    for (const Eigen::Vector3d& v : assembly.part(part).mesh.vertices) {
-      lowest = std::min(lowest, table.up_W.dot(R_WP * v));
-    }
-    X.translation() = (table.height - lowest) * table.up_W;
-    Eigen::Isometry3d lifted = X;
+  // The pick (the resting pose and a lift) followed by the insertion (the reversed removal path,
+  // at most 16 of its poses), with the free-space motion between them not known yet (a jump).
+  const auto pick_and_insert = [&](std::size_t part, const Eigen::Isometry3d& X_rest) {
+    Eigen::Isometry3d lifted = X_rest;
     lifted.translation() += 0.05 * assembly.Diagonal() * table.up_W;
     contact::ContactQuery query;
     query.part = &assembly.geometry(part);
-    query.motion_W = {X, lifted};
+    query.motion_W = {X_rest, lifted};
     query.jumps = {2};  // from the lift to the insertion: the free-space motion, not planned yet
     query.grasps_only = true;
     const std::size_t k = position[part];
@@ -124,9 +121,9 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     if (removal.empty()) {
       query.motion_W.push_back(assembly.part(part).X_WP);
     } else {
-      // At most 16 poses of it, evenly spaced, ends included: this only chooses the resting
-      // placement (the contact level checks the whole motion afterwards), and a long removal path
-      // has hundreds of poses to check for each of thousands of grasps.
+      // At most 16 poses of it, evenly spaced, ends included: this only chooses a grasp to plan
+      // with (the contact level checks the whole motion afterwards), and a long removal path has
+      // hundreds of poses to check for each of thousands of grasps.
       const std::size_t m = removal.size();
       const std::size_t count = std::min<std::size_t>(m, 16);
       for (std::size_t j = 0; j < count; ++j) {
@@ -140,7 +137,17 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     }
     query.table_height = table.height;
     query.up = table.up_W;
-    return contacts.Plan(query).status == contact::ContactStatus::kGrasp;
+    return query;
+  };
+  resting_options.graspable = [&](std::size_t part, const Eigen::Matrix3d& R_WP) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = R_WP;
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& v : assembly.part(part).mesh.vertices) {
+      lowest = std::min(lowest, table.up_W.dot(R_WP * v));
+    }
+    X.translation() = (table.height - lowest) * table.up_W;
+    return contacts.Plan(pick_and_insert(part, X)).status == contact::ContactStatus::kGrasp;
   };
   const motion::RestingLayout layout = motion::ComputeRestingPoses(assembly, resting_options);
   result.resting_warnings = layout.warnings;
@@ -251,6 +258,84 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       result.steps[k] = std::move(report);
     });
     plan.times.contact_ms += clock.ElapsedMs();
+  }
+
+  // Steps still without a contact: the free-space motion planned once more with a gripper held
+  // in it. Both motions above are planned for the part alone, with only a height rule for
+  // whatever holds it, so a grasp that clears the pick and the insertion can still hit the
+  // table or a part in between (the IKEA table's long rails turned on their way in). Here each
+  // of the step's best grasps that clear its pick and insertion (at most kToolCandidates, best ε
+  // first) is attached to the part (contact::GripperMesh) and RRT-Connect keeps it clear too; the
+  // contact level then checks the new motion as any other, and the first that gives a contact is
+  // kept.
+  constexpr std::size_t kToolCandidates = 3;
+  std::vector<std::size_t> toolless;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (result.steps[k].contact_status == contact::ContactStatus::kNone) toolless.push_back(k);
+  }
+  if (!toolless.empty()) {
+    clock.Restart();
+    std::vector<std::vector<motion::AttachedTool>> tools(n);
+    tbb::parallel_for(std::size_t{0}, toolless.size(), [&](std::size_t r) {
+      const std::size_t k = toolless[r];
+      const std::size_t part = sequence.order[k];
+      contact::ContactQuery query = pick_and_insert(part, plan.X_WP_rest[part]);
+      for (std::size_t q : motions.motions[k].resting_parts) {
+        query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), plan.X_WP_rest[q]});
+      }
+      for (const contact::ContactResult& grasp : contacts.Report(query, kToolCandidates).grasps) {
+        contact::GraspPair pair;
+        pair.points = {grasp.points_P[0], grasp.points_P[1]};
+        pair.normals = {grasp.normals_P[0], grasp.normals_P[1]};
+        pair.width = grasp.width;
+        motion::AttachedTool tool;
+        tool.mesh_P = contact::GripperMesh(pair, grasp.X_PG, g);
+        tool.thinnest = std::numeric_limits<double>::infinity();
+        for (const contact::ToolBox& box : contact::GripperBoxes(pair, grasp.X_PG, g)) {
+          tool.thinnest = std::min(tool.thinnest, box.size.minCoeff());
+        }
+        tools[k].push_back(std::move(tool));
+      }
+      log::Debug("step {}: {} grasps clear the pick and the insertion", k + 1, tools[k].size());
+    });
+    plan.times.contact_ms += clock.ElapsedMs();
+    for (std::size_t c = 0; c < kToolCandidates; ++c) {
+      motion::MotionOptions held = motion_options;
+      held.tools.resize(n);
+      for (std::size_t k : toolless) {
+        if (result.steps[k].contact_status != contact::ContactStatus::kNone) continue;
+        if (c >= tools[k].size()) continue;
+        held.only_steps.push_back(k);
+        held.tools[k] = tools[k][c];
+      }
+      if (held.only_steps.empty()) break;
+      clock.Restart();
+      const motion::MotionPlan again = motion::PlanMotions(assembly, sequence.order,
+                                                           sequence.removal_paths, plan.X_WP_rest,
+                                                           held);
+      plan.times.motion_ms += clock.ElapsedMs();
+      clock.Restart();
+      tbb::parallel_for(std::size_t{0}, held.only_steps.size(), [&](std::size_t r) {
+        const std::size_t k = held.only_steps[r];
+        if (again.motions[k].status != motion::MotionStatus::kSolved) {
+          log::Debug("step {} with grasp {} held: no motion: {}", k + 1, c + 1,
+                     again.motions[k].message);
+          return;
+        }
+        PlanStep step;
+        StepReport report;
+        solve_step(k, again.motions[k], step, report);
+        if (report.contact_status == contact::ContactStatus::kNone) {
+          log::Debug("step {} with grasp {} held: no contact: {}", k + 1, c + 1,
+                     report.contact_reason);
+          return;
+        }
+        report.rrt_ms += result.steps[k].rrt_ms;
+        plan.steps[k] = std::move(step);
+        result.steps[k] = std::move(report);
+      });
+      plan.times.contact_ms += clock.ElapsedMs();
+    }
   }
   plan.times.total_ms = total.ElapsedMs();
 

@@ -281,7 +281,8 @@ Motion PlanAttempt(const geometry::Assembly& assembly, const std::vector<PartSha
           ? lifted(X_goal, true, removal.empty())
           : X_goal;
   if (reach > 0 && options.descend_onto_insertion && !removal.empty() && goal_height < reach) {
-    const Eigen::Isometry3d X_up = Eigen::Translation3d((reach - goal_height) * table.up_W) * X_goal;
+    const Eigen::Isometry3d X_up =
+        Eigen::Translation3d((reach - goal_height) * table.up_W) * X_goal;
     if (!SegmentHit(scene, shape, X_goal, X_up, step, true)) X_free_goal = X_up;
   }
   // With a tool: every free-space state keeps the part's lowest point the tool's reach above the

@@ -69,7 +69,8 @@ struct Scene::Tool {
     Eigen::AlignedBox3d box;
     for (const Eigen::Vector3d& v : mesh_P.vertices) box.extend(v);
     center_P = box.center();
-    for (const Eigen::Vector3d& v : mesh_P.vertices) radius = std::max(radius, (v - center_P).norm());
+    for (const Eigen::Vector3d& v : mesh_P.vertices)
+      radius = std::max(radius, (v - center_P).norm());
   }
   geometry::CollisionMesh mesh;
   Eigen::Vector3d center_P = Eigen::Vector3d::Zero();

@@ -288,6 +288,49 @@ TEST_F(PegInHoleTest, SameSeedSameAnswerAndThreadSafe) {
   for (const ContactResult& r : results) ExpectSame(r, serial);
 }
 
+TEST_F(PegInHoleTest, TheLazyRankingIsExactlyTheRankingOfEveryEpsilon) {
+  // The model's pairs, ranked as they are asked for, against FindAntipodalPairs (every ε
+  // computed, then sorted) on the same samples: the same pairs in the same order with the same
+  // ε, and the same counts; the first pair needs only a few exact ε.
+  const ContactOptions options;
+  const Gripper gripper = ResolveGripper(options.gripper, 6.0);
+  for (std::size_t part : {0u, 1u}) {
+    SCOPED_TRACE(assembly_.part(part).id);
+    const PartContactModel model(assembly_.geometry(part), gripper, options);
+    const geometry::TriangleMesh& mesh = assembly_.part(part).mesh;
+    const double spacing = std::sqrt(mesh.SurfaceArea() / model.samples().size());
+    AntipodalStats eager_stats;
+    const std::vector<GraspPair> eager = FindAntipodalPairs(
+        mesh, model.samples(), gripper, model.frame(), 0.5 * spacing, &eager_stats);
+    ASSERT_GT(eager.size(), 20u);
+    EXPECT_EQ(model.epsilons_computed(), 0u);
+    const GraspPair* first = model.RankedPair(0);
+    ASSERT_NE(first, nullptr);
+    EXPECT_LT(model.epsilons_computed(), model.pair_candidates() / 2);
+    // Asked for from many threads at once, out of order.
+    std::vector<const GraspPair*> ranked(eager.size() + 3);
+    tbb::parallel_for(std::size_t{0}, ranked.size(), [&](std::size_t i) {
+      const std::size_t k = ranked.size() - 1 - i;
+      ranked[k] = model.RankedPair(k);
+    });
+    EXPECT_EQ(ranked[0], first);
+    for (std::size_t k = 0; k < eager.size(); ++k) {
+      ASSERT_NE(ranked[k], nullptr) << k;
+      EXPECT_EQ(ranked[k]->sample, eager[k].sample) << k;
+      EXPECT_EQ(ranked[k]->epsilon, eager[k].epsilon) << k;
+      EXPECT_EQ(ranked[k]->points[1], eager[k].points[1]) << k;
+    }
+    for (std::size_t k = eager.size(); k < ranked.size(); ++k) EXPECT_EQ(ranked[k], nullptr);
+    EXPECT_EQ(model.pairs().size(), eager.size());
+    const AntipodalStats& stats = model.antipodal_stats();
+    EXPECT_EQ(stats.pairs, eager_stats.pairs);
+    EXPECT_EQ(stats.no_closure, eager_stats.no_closure);
+    EXPECT_EQ(stats.duplicates, eager_stats.duplicates);
+    EXPECT_EQ(stats.samples, eager_stats.samples);
+    EXPECT_EQ(model.pair_candidates(), eager_stats.pairs + eager_stats.no_closure);
+  }
+}
+
 TEST(ContactPlannerTest, AMotionInPiecesChecksItsPiecesOnly) {
   // The thicker tile of the test above, picked where it lies and set down 5 further along x, with
   // a wall in between. Joined by lerp, the way from one lift to the other takes every gripper

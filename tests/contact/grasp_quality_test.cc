@@ -168,6 +168,59 @@ TEST(FerrariCannyTest, InvariantToMovingThePartFrame) {
   EXPECT_NEAR(GraspEpsilon(scaled, friction, {0, 0, 0}, 5 * L), here, 1e-12);
 }
 
+TEST(FerrariCannyTest, TheUpperBoundIsNeverBelowEpsilonAndFloorsWhenTheOriginIsOutside) {
+  // Two soft fingers at random spots of the cube's ±x faces, random friction: the bound from
+  // the 2-D projections is at least ε (up to its stated roundoff allowance, which is part of it),
+  // and within a factor of a few of it on these well-conditioned grasps.
+  Rng rng(7);
+  const auto spot = [&](Rng& r) { return r.Uniform(-0.9, 0.9); };
+  const auto mu = [&](Rng& r) { return r.Uniform(0.1, 0.8); };
+  const auto torsion = [&](Rng& r) { return r.Uniform(0, 0.2); };
+  const auto random_wrench = [&] {
+    Wrench w;
+    for (int k = 0; k < 6; ++k) w[k] = rng.Uniform(-1, 1);
+    return w;
+  };
+  int tight = 0, closed = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const FrictionModel friction = SoftFinger(mu(rng), torsion(rng));
+    const Eigen::Vector3d p0(-1, spot(rng), spot(rng)), p1(1, spot(rng), spot(rng));
+    const Eigen::Vector3d n0 = Eigen::Vector3d(1, 0.3 * spot(rng), 0).normalized();
+    const Eigen::Vector3d n1 = Eigen::Vector3d(-1, 0, 0.3 * spot(rng)).normalized();
+    const std::vector<GraspContact> contacts = {GraspContact{p0, n0}, GraspContact{p1, n1}};
+    const std::vector<Wrench> wrenches =
+        GraspWrenches(contacts, friction, Eigen::Vector3d::Zero(), std::sqrt(3.0));
+    const double epsilon = FerrariCannyEpsilon(wrenches);
+    const double bound = FerrariCannyUpperBound(wrenches);
+    EXPECT_GE(bound, epsilon) << "trial " << trial;
+    if (epsilon > 0) {
+      ++closed;
+      tight += bound < 4 * epsilon;
+    }
+  }
+  EXPECT_GT(closed, 40);
+  EXPECT_GT(tight, closed / 2);
+  // The origin outside the hull along its thinnest direction (every wrench's first coordinate in
+  // [0.1, 0.2], the others spread 10x wider), a flat set, and too few wrenches: ε is 0 and the
+  // bound its floor. (Outside along another direction the bound need not vanish: it only bounds.)
+  std::vector<Wrench> outside;
+  for (int i = 0; i < 20; ++i) {
+    Wrench w = 10 * random_wrench();
+    w[0] = rng.Uniform(0.1, 0.2);
+    outside.push_back(w);
+  }
+  EXPECT_EQ(FerrariCannyEpsilon(outside), 0);
+  EXPECT_LE(FerrariCannyUpperBound(outside), 1e-12);
+  std::vector<Wrench> flat;
+  for (int i = 0; i < 20; ++i) {
+    Wrench w = random_wrench();
+    w[5] = 0;
+    flat.push_back(w);
+  }
+  EXPECT_LE(FerrariCannyUpperBound(flat), 1e-12);
+  EXPECT_LE(FerrariCannyUpperBound({Unit(0, 1), Unit(0, -1)}), 1e-12);
+}
+
 TEST(FerrariCannyTest, RejectsBadInput) {
   EXPECT_THROW(SoftFingerWrenches({}, SoftFinger(), {0, 0, 0}, 0), PreconditionError);
   EXPECT_THROW(SoftFingerWrenches({}, SoftFinger(0.2, 0, 2), {0, 0, 0}, 1), PreconditionError);

@@ -9,6 +9,7 @@
 #include <numeric>
 
 #include "assemble/common/error.h"
+#include "assemble/common/log.h"
 #include "assemble/common/timer.h"
 #include "assemble/contact/push.h"
 #include "assemble/geometry/collision.h"
@@ -128,21 +129,23 @@ Verdict CheckTool(const std::vector<Solid>& tool, const MotionContext& motion,
   return Verdict::kFeasible;
 }
 
-// The first `wanted` indices in [0, count) whose evaluation is feasible and that `accept` (called
+// The first `wanted` indices in [0, count) (count: the least `available(end)` that is below
+// `end`, asked before each block; it may make more indices as they are needed) whose evaluation is feasible and that `accept` (called
 // in index order on feasible ones) takes, checking blocks in parallel (the first block as wide as
 // the thread pool, then doubling up to 256). Verdicts of every index up to and including the last
 // one found (or all, when fewer are found) are appended to `verdicts`, so the counts do not depend
 // on the number of threads.
-template <typename Evaluate, typename Accept>
-std::vector<std::size_t> FeasibleInOrder(std::size_t count, const Evaluate& evaluate,
+template <typename Available, typename Evaluate, typename Accept>
+std::vector<std::size_t> FeasibleInOrder(const Available& available, const Evaluate& evaluate,
                                          const Accept& accept, std::size_t wanted,
                                          std::vector<Verdict>* verdicts) {
   std::vector<std::size_t> found;
   std::size_t block =
       static_cast<std::size_t>(std::max(2, tbb::this_task_arena::max_concurrency()));
-  for (std::size_t begin = 0; begin < count && found.size() < wanted;
+  for (std::size_t begin = 0; found.size() < wanted;
        begin += block, block = std::min<std::size_t>(2 * block, 256)) {
-    const std::size_t end = std::min(count, begin + block);
+    const std::size_t end = std::min(available(begin + block), begin + block);
+    if (end <= begin) break;
     std::vector<Verdict> local(end - begin);
     tbb::parallel_for(begin, end, [&](std::size_t i) { local[i - begin] = evaluate(i); });
     for (std::size_t i = begin; i < end; ++i) {
@@ -216,16 +219,92 @@ PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gri
   // Pairs closer than half the mean sample spacing at both ends are the same grasp.
   const double spacing = std::sqrt(mesh.SurfaceArea() /
                                    static_cast<double>(std::max<std::size_t>(1, samples_.size())));
-  pairs_ = FindAntipodalPairs(mesh, samples_, gripper, frame_, 0.5 * spacing, &stats_);
+  friction_ = FingerFriction(gripper);
+  candidates_ = FindAntipodalCandidates(mesh, samples_, gripper, 0.5 * spacing, &candidate_stats_);
+  upper_.resize(candidates_.size());
+  tbb::parallel_for(std::size_t{0}, candidates_.size(), [&](std::size_t k) {
+    upper_[k] = PairEpsilonUpperBound(candidates_[k], friction_, frame_);
+  });
+  by_upper_.resize(candidates_.size());
+  std::iota(by_upper_.begin(), by_upper_.end(), std::size_t{0});
+  std::stable_sort(by_upper_.begin(), by_upper_.end(),
+                   [&](std::size_t a, std::size_t b) { return upper_[a] > upper_[b]; });
+  epsilon_.assign(candidates_.size(), 0.0);
   gripper_memo_ = std::vector<std::atomic<std::uint8_t>>(
-      pairs_.size() * static_cast<std::size_t>(approaches_) * kPadOffsetFractions.size());
+      candidates_.size() * static_cast<std::size_t>(approaches_) * kPadOffsetFractions.size());
   pusher_memo_ = std::vector<std::atomic<std::uint8_t>>(samples_.size());
   build_ms_ = clock.ElapsedMs();
 }
 
+const GraspPair* PartContactModel::RankedPair(std::size_t k) const {
+  const std::lock_guard<std::mutex> lock(rank_mutex_);
+  // The heap's order: `a` below `b` when b ranks before a (RanksBefore, then candidate index).
+  const auto below = [&](std::size_t a, std::size_t b) {
+    if (epsilon_[a] != epsilon_[b]) return epsilon_[a] < epsilon_[b];
+    if (candidates_[a].sample != candidates_[b].sample)
+      return candidates_[a].sample > candidates_[b].sample;
+    return a > b;
+  };
+  const std::size_t batch =
+      2 * static_cast<std::size_t>(std::max(1, tbb::this_task_arena::max_concurrency()));
+  while (ranked_.size() <= k) {
+    const bool pending = next_ < by_upper_.size();
+    // No candidate without ε can beat the best computed one when its bound is below it (its ε
+    // is at most its bound); a bound equal to it might tie, so that one is computed first.
+    if (!computed_.empty()) {
+      const std::size_t top = computed_.front();
+      if (epsilon_[top] > 0 && (!pending || epsilon_[top] > upper_[by_upper_[next_]])) {
+        std::pop_heap(computed_.begin(), computed_.end(), below);
+        computed_.pop_back();
+        GraspPair pair = candidates_[top];
+        pair.epsilon = epsilon_[top];
+        ranked_.push_back(pair);
+        continue;
+      }
+    }
+    if (!pending) break;  // what is left has ε = 0 (no force closure)
+    const std::size_t end = std::min(by_upper_.size(), next_ + batch);
+    // Isolated: this thread holds the lock, and must not pick up another task that wants it.
+    tbb::this_task_arena::isolate([&] {
+      tbb::parallel_for(next_, end, [&](std::size_t i) {
+        const std::size_t c = by_upper_[i];
+        epsilon_[c] = PairEpsilon(candidates_[c], friction_, frame_);
+      });
+    });
+    for (std::size_t i = next_; i < end; ++i) {
+      computed_.push_back(by_upper_[i]);
+      std::push_heap(computed_.begin(), computed_.end(), below);
+    }
+    next_ = end;
+  }
+  return k < ranked_.size() ? &ranked_[k] : nullptr;
+}
+
+std::size_t PartContactModel::epsilons_computed() const {
+  const std::lock_guard<std::mutex> lock(rank_mutex_);
+  return next_;
+}
+
+const std::vector<GraspPair>& PartContactModel::pairs() const {
+  RankedPair(candidates_.size());  // every ε
+  const std::lock_guard<std::mutex> lock(rank_mutex_);
+  if (!all_) {
+    all_.emplace(ranked_.begin(), ranked_.end());
+    stats_ = candidate_stats_;
+    stats_.pairs = ranked_.size();
+    stats_.no_closure = candidates_.size() - ranked_.size();
+  }
+  return *all_;
+}
+
+const AntipodalStats& PartContactModel::antipodal_stats() const {
+  pairs();
+  return stats_;
+}
+
 bool PartContactModel::GripperHitsPart(std::size_t pair, int approach, std::size_t shift,
                                        const std::function<bool()>& compute) const {
-  ASSEMBLE_DEMAND(pair < pairs_.size() && approach >= 0 && approach < approaches_ &&
+  ASSEMBLE_DEMAND(pair < candidates_.size() && approach >= 0 && approach < approaches_ &&
                   shift < kPadOffsetFractions.size());
   return Memoised(gripper_memo_[(pair * static_cast<std::size_t>(approaches_) +
                                  static_cast<std::size_t>(approach)) *
@@ -275,7 +354,17 @@ ContactPlanner::ContactPlanner(const ContactOptions& options, double reference_l
                         options.max_push_residual, options.push_regularization);
 }
 
-ContactPlanner::~ContactPlanner() = default;
+ContactPlanner::~ContactPlanner() {
+  if (log::GetLevel() > log::Level::kDebug) return;
+  std::size_t computed = 0, candidates = 0;
+  for (const auto& [part, slot] : models_) {
+    if (!slot->model) continue;
+    computed += slot->model->epsilons_computed();
+    candidates += slot->model->pair_candidates();
+  }
+  log::Debug("contact: {} models, exact Ferrari-Canny epsilon of {} of their {} antipodal pairs",
+             models_.size(), computed, candidates);
+}
 
 const PartContactModel& ContactPlanner::Model(const geometry::PartGeometry& part) const {
   Slot* slot = nullptr;
@@ -365,27 +454,36 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   }
 
   // ---- Grasps: pairs by ε, each pair's approaches from the highest palm down. ----
-  const std::vector<GraspPair>& pairs = model.pairs();
-  result.grasp_pairs = pairs.size();
+  // The pairs are taken from the model's ranking as the candidates are needed (RankedPair: the
+  // exact ε only of pairs reached).
+  result.grasp_pairs = model.pair_candidates();
   const int approaches = g.approach_directions;
+  std::vector<const GraspPair*> pairs;  // the ranking's first pairs, as far as reached
   // (pair, approach) in ranking order. Approach `approaches` is the extra one pointing straight
   // down at the motion's start (with prefer_from_above; not memoised, its frame depends on the
   // query).
   std::vector<std::pair<std::size_t, int>> candidates;
-  candidates.reserve(pairs.size() * static_cast<std::size_t>(approaches + 1));
   const Eigen::Vector3d down_P = X_WP0.linear().transpose() * -motion.up;
-  std::vector<std::optional<Eigen::Vector3d>> aligned(pairs.size());
-  for (std::size_t i = 0; i < pairs.size(); ++i) {
+  std::vector<std::optional<Eigen::Vector3d>> aligned;
+  std::vector<bool> pair_taken;  // a report lists each pair once
+  // The candidates of the next pair of the ranking; false when there is none.
+  const auto add_pair = [&]() -> bool {
+    const std::size_t i = pairs.size();
+    const GraspPair* pair = model.RankedPair(i);
+    if (pair == nullptr) return false;
+    pairs.push_back(pair);
+    pair_taken.push_back(false);
+    aligned.emplace_back();
     std::vector<int> order(static_cast<std::size_t>(approaches));
     std::iota(order.begin(), order.end(), 0);
     if (g.prefer_from_above) {
-      aligned[i] = ApproachAlong(pairs[i], down_P);
+      aligned[i] = ApproachAlong(*pair, down_P);
       if (aligned[i]) order.insert(order.begin(), approaches);
       std::vector<double> downness(order.size());
       for (std::size_t o = 0; o < order.size(); ++o) {
         const Eigen::Vector3d z_W =
             X_WP0.linear() *
-            GraspFrame(pairs[i], order[o], approaches, Eigen::Vector2d::Zero(), aligned[i])
+            GraspFrame(*pair, order[o], approaches, Eigen::Vector2d::Zero(), aligned[i])
                 .linear()
                 .col(2);
         downness[o] = -motion.up.dot(z_W);
@@ -399,23 +497,34 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
     } else {
       for (int k : order) candidates.emplace_back(i, k);
     }
-  }
+    return true;
+  };
+  // Candidates [0, end) exist, or all there are: how many.
+  const auto available = [&](std::size_t end) {
+    while (candidates.size() < end && add_pair()) {
+    }
+    return candidates.size();
+  };
   std::vector<Verdict> verdicts;
-  std::vector<bool> pair_taken(pairs.size(), false);  // a report lists each pair once
   // Per candidate, the pad offset (index into kPadOffsetFractions) of its last variant checked:
   // centred pads first, the offset ones only when the previous reach below the table.
-  std::vector<std::size_t> shift_used(candidates.size(), 0);
+  std::vector<std::size_t> shift_used;
   const std::vector<std::size_t> grasps = FeasibleInOrder(
-      candidates.size(),
+      [&](std::size_t end) {
+        const std::size_t count = available(end);
+        shift_used.resize(count, 0);
+        return count;
+      },
       [&](std::size_t c) {
         const auto [i, k] = candidates[c];
+        const GraspPair& pair = *pairs[i];
         Verdict verdict = Verdict::kHitsTable;
         for (std::size_t v = 0; v < kPadOffsetFractions.size() && verdict == Verdict::kHitsTable;
              ++v) {
           shift_used[c] = v;
           const Eigen::Isometry3d X_PG = GraspFrame(
-              pairs[i], k, approaches, PadOffset(v, g.pad_width, g.pad_height), aligned[i]);
-          const std::array<ToolBox, 3> boxes = GripperBoxes(pairs[i], X_PG, g);
+              pair, k, approaches, PadOffset(v, g.pad_width, g.pad_height), aligned[i]);
+          const std::array<ToolBox, 3> boxes = GripperBoxes(pair, X_PG, g);
           // A palm wider than the standard one (a grasp at the full opening) gets its own mesh.
           std::optional<geometry::TriangleMesh> wide_palm;
           std::optional<geometry::CollisionMesh> wide_palm_mesh;
@@ -452,7 +561,7 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   ContactReport report;
   for (std::size_t c : grasps) {
     const auto [i, k] = candidates[c];
-    const GraspPair& pair = pairs[i];
+    const GraspPair& pair = *pairs[i];
     ContactResult grasp = result;  // the counters so far
     grasp.status = ContactStatus::kGrasp;
     for (int f = 0; f < 2; ++f) {
@@ -530,7 +639,7 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   result.pushes_in_residual = order.size();
   std::vector<Verdict> push_verdicts;
   const std::vector<std::size_t> pushes = FeasibleInOrder(
-      order.size(),
+      [&](std::size_t end) { return std::min(end, order.size()); },
       [&](std::size_t c) {
         const std::size_t s = order[c];
         const std::vector<Solid> tool = {{&shapes_->pusher, &shapes_->pusher_mesh,

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -86,7 +87,8 @@ struct ContactResult {
   Eigen::Vector3d force_P = Eigen::Vector3d::Zero();
   double quality = 0;  ///< grasp: ε; push: the residual ‖G F − W‖ / ‖W‖
   // What was tried, in ranking order up to the winner (so the counts do not depend on threads).
-  std::size_t grasp_pairs = 0;         ///< antipodal pairs of the part (its PartContactModel)
+  /// The part's antipodal pairs before the ε > 0 test (PartContactModel::pair_candidates).
+  std::size_t grasp_pairs = 0;
   std::size_t grasps_tried = 0;        ///< (pair, approach) candidates checked
   std::size_t grasps_hit_part = 0;     ///< rejected: the gripper overlaps the part itself
   std::size_t grasps_hit_table = 0;    ///< rejected: below the table somewhere on the motion
@@ -129,9 +131,22 @@ class PartContactModel {
 
   const geometry::PartGeometry& part() const { return part_; }
   const geometry::SurfaceSamples& samples() const { return samples_; }
-  /// Best ε first.
-  const std::vector<GraspPair>& pairs() const { return pairs_; }
-  const AntipodalStats& antipodal_stats() const { return stats_; }
+  /// The k-th pair of the ranking (RanksBefore: best ε first) among those with ε > 0, or null past
+  /// the last. ε is computed lazily: the candidates are taken in order of an upper bound
+  /// (PairEpsilonUpperBound), their exact ε computed a batch at a time, and a pair is ranked once
+  /// no candidate left can beat it, so the ranking is exactly that of every ε computed and sorted,
+  /// while a query that stops at its first grasps computes a few ε of hundreds (the exact ε was
+  /// 85 % of a model's build before). Thread-safe; the pointer stays valid.
+  const GraspPair* RankedPair(std::size_t k) const;
+  /// Antipodal pairs before the force-closure test (every other filter passed): the most pairs
+  /// RankedPair can give.
+  std::size_t pair_candidates() const { return candidates_.size(); }
+  /// Exact ε computed so far.
+  std::size_t epsilons_computed() const;
+  /// Every pair with ε > 0, best first (computes every ε on first call).
+  const std::vector<GraspPair>& pairs() const;
+  /// FindAntipodalPairs' counts (computes every ε on first call).
+  const AntipodalStats& antipodal_stats() const;
   const PartFrameData& frame() const { return frame_; }
   double mass() const { return mass_; }
   const Eigen::Matrix3d& inertia() const { return inertia_; }
@@ -152,9 +167,21 @@ class PartContactModel {
   const geometry::PartGeometry& part_;
   int approaches_;
   geometry::SurfaceSamples samples_;
-  std::vector<GraspPair> pairs_;
-  AntipodalStats stats_;
   PartFrameData frame_;
+  FrictionModel friction_;
+  std::vector<GraspPair> candidates_;  // sample order, ε not computed
+  std::vector<double> upper_;          // per candidate: PairEpsilonUpperBound
+  std::vector<std::size_t> by_upper_;  // candidate indices, highest bound first (ties: index)
+  // The lazy ranking, under rank_mutex_: by_upper_[next_...] have no ε yet; computed_ holds the
+  // candidates with ε but not ranked (a heap, best on top); ranked_ the ranking so far.
+  mutable std::mutex rank_mutex_;
+  mutable std::size_t next_ = 0;
+  mutable std::vector<double> epsilon_;  // per candidate, once computed
+  mutable std::vector<std::size_t> computed_;
+  mutable std::deque<GraspPair> ranked_;
+  mutable std::optional<std::vector<GraspPair>> all_;
+  AntipodalStats candidate_stats_;
+  mutable AntipodalStats stats_;
   double mass_ = 0;
   Eigen::Matrix3d inertia_ = Eigen::Matrix3d::Zero();
   double origin_radius_ = 0;

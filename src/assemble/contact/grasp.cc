@@ -32,10 +32,61 @@ PartFrameData ComputePartFrameData(const geometry::TriangleMesh& mesh,
   return data;
 }
 
+FrictionModel FingerFriction(const Gripper& gripper) {
+  FrictionModel friction;
+  friction.mu = gripper.mu;
+  friction.torsional_coefficient = gripper.torsional_coefficient();
+  friction.cone_edges = gripper.cone_edges;
+  return friction;
+}
+
+namespace {
+
+std::vector<GraspContact> PairContacts(const GraspPair& pair) {
+  return {GraspContact{pair.points[0], -pair.normals[0]},
+          GraspContact{pair.points[1], -pair.normals[1]}};
+}
+
+}  // namespace
+
+double PairEpsilon(const GraspPair& pair, const FrictionModel& friction,
+                   const PartFrameData& frame) {
+  return GraspEpsilon(PairContacts(pair), friction, frame.center_of_mass,
+                      frame.characteristic_length);
+}
+
+double PairEpsilonUpperBound(const GraspPair& pair, const FrictionModel& friction,
+                             const PartFrameData& frame) {
+  return FerrariCannyUpperBound(GraspWrenches(PairContacts(pair), friction, frame.center_of_mass,
+                                              frame.characteristic_length));
+}
+
 std::vector<GraspPair> FindAntipodalPairs(const geometry::TriangleMesh& mesh,
                                           const geometry::SurfaceSamples& samples,
                                           const Gripper& gripper, const PartFrameData& frame,
                                           double duplicate_distance, AntipodalStats* stats) {
+  AntipodalStats local;
+  std::vector<GraspPair> pairs =
+      FindAntipodalCandidates(mesh, samples, gripper, duplicate_distance, &local);
+  // ε per pair, in parallel.
+  const FrictionModel friction = FingerFriction(gripper);
+  tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
+    pairs[k].epsilon = PairEpsilon(pairs[k], friction, frame);
+  });
+  const auto closed_end = std::partition(pairs.begin(), pairs.end(),
+                                         [](const GraspPair& pair) { return pair.epsilon > 0; });
+  local.no_closure = static_cast<std::size_t>(pairs.end() - closed_end);
+  pairs.erase(closed_end, pairs.end());
+  std::sort(pairs.begin(), pairs.end(), RanksBefore);
+  local.pairs = pairs.size();
+  if (stats) *stats = local;
+  return pairs;
+}
+
+std::vector<GraspPair> FindAntipodalCandidates(const geometry::TriangleMesh& mesh,
+                                               const geometry::SurfaceSamples& samples,
+                                               const Gripper& gripper, double duplicate_distance,
+                                               AntipodalStats* stats) {
   const std::size_t n = samples.size();
   const geometry::MeshRayCaster caster(mesh);
   const double diagonal = mesh.Diagonal();
@@ -138,26 +189,6 @@ std::vector<GraspPair> FindAntipodalPairs(const geometry::TriangleMesh& mesh,
   local.far_pairs = static_cast<std::size_t>(
       std::count_if(found.begin(), found.end(), [](const auto& f) { return f[1].has_value(); }));
 
-  // 3. ε per pair, in parallel.
-  FrictionModel friction;
-  friction.mu = gripper.mu;
-  friction.torsional_coefficient = gripper.torsional_coefficient();
-  friction.cone_edges = gripper.cone_edges;
-  tbb::parallel_for(std::size_t{0}, pairs.size(), [&](std::size_t k) {
-    GraspPair& pair = pairs[k];
-    pair.epsilon = GraspEpsilon({GraspContact{pair.points[0], -pair.normals[0]},
-                                 GraspContact{pair.points[1], -pair.normals[1]}},
-                                friction, frame.center_of_mass, frame.characteristic_length);
-  });
-  const auto closed_end = std::partition(pairs.begin(), pairs.end(),
-                                         [](const GraspPair& pair) { return pair.epsilon > 0; });
-  local.no_closure = static_cast<std::size_t>(pairs.end() - closed_end);
-  pairs.erase(closed_end, pairs.end());
-  std::sort(pairs.begin(), pairs.end(), [](const GraspPair& a, const GraspPair& b) {
-    if (a.epsilon != b.epsilon) return a.epsilon > b.epsilon;
-    return a.sample < b.sample;
-  });
-  local.pairs = pairs.size();
   if (stats) *stats = local;
   return pairs;
 }

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "assemble/contact/grasp_quality.h"
 #include "assemble/contact/gripper.h"
 #include "assemble/geometry/sampling.h"
 #include "assemble/geometry/triangle_mesh.h"
@@ -46,6 +47,25 @@ struct PartFrameData {
 };
 PartFrameData ComputePartFrameData(const geometry::TriangleMesh& mesh,
                                    const Eigen::Vector3d& center_of_mass);
+
+/// FindAntipodalPairs without the force-closure test: every pair that passes the other filters,
+/// in sample order, ε not computed (0). `stats` gets every count but `no_closure` and `pairs`.
+std::vector<GraspPair> FindAntipodalCandidates(const geometry::TriangleMesh& mesh,
+                                               const geometry::SurfaceSamples& samples,
+                                               const Gripper& gripper, double duplicate_distance,
+                                               AntipodalStats* stats = nullptr);
+/// The friction model of a gripper's soft fingers.
+FrictionModel FingerFriction(const Gripper& gripper);
+/// A pair's Ferrari–Canny ε (GraspEpsilon of its two contacts).
+double PairEpsilon(const GraspPair& pair, const FrictionModel& friction, const PartFrameData& frame);
+/// An upper bound of PairEpsilon (FerrariCannyUpperBound of the same wrenches).
+double PairEpsilonUpperBound(const GraspPair& pair, const FrictionModel& friction,
+                             const PartFrameData& frame);
+/// The ranking of pairs: higher ε first, then lower sample index.
+inline bool RanksBefore(const GraspPair& a, const GraspPair& b) {
+  if (a.epsilon != b.epsilon) return a.epsilon > b.epsilon;
+  return a.sample < b.sample;
+}
 
 /// Antipodal pairs of a part. From every sample a ray runs into the part along the sample's
 /// inward normal through every crossing up to the largest opening (the first face hit must be an

@@ -9,6 +9,15 @@
 #include <optional>
 #include <string>
 
+#include <Eigen/Eigenvalues>
+// Boost.Geometry's 2-D convex hull, for FerrariCannyUpperBound's projections.
+#include <boost/geometry/algorithms/convex_hull.hpp>
+#include <boost/geometry/geometries/multi_point.hpp>
+#include <boost/geometry/geometries/point_xy.hpp>
+#include <boost/geometry/geometries/ring.hpp>
+#include <boost/geometry/strategies/strategies.hpp>
+#include <utility>
+
 extern "C" {
 #include <libqhull_r/qhull_ra.h>
 }
@@ -128,14 +137,61 @@ double FerrariCannyEpsilon(const std::vector<Wrench>& wrenches) {
   return QhullEpsilon(coords, count, "qhull").value_or(0.0);
 }
 
-double GraspEpsilon(const std::vector<GraspContact>& contacts, const FrictionModel& friction,
-                    const Eigen::Vector3d& center, double characteristic_length) {
+std::vector<Wrench> GraspWrenches(const std::vector<GraspContact>& contacts,
+                                  const FrictionModel& friction, const Eigen::Vector3d& center,
+                                  double characteristic_length) {
   std::vector<Wrench> wrenches;
   for (const GraspContact& c : contacts) {
     const std::vector<Wrench> w = SoftFingerWrenches(c, friction, center, characteristic_length);
     wrenches.insert(wrenches.end(), w.begin(), w.end());
   }
-  return FerrariCannyEpsilon(wrenches);
+  return wrenches;
+}
+
+double GraspEpsilon(const std::vector<GraspContact>& contacts, const FrictionModel& friction,
+                    const Eigen::Vector3d& center, double characteristic_length) {
+  return FerrariCannyEpsilon(GraspWrenches(contacts, friction, center, characteristic_length));
+}
+
+double FerrariCannyUpperBound(const std::vector<Wrench>& wrenches) {
+  constexpr double kFloor = 1e-12;
+  if (wrenches.size() <= 6) return kFloor;  // FerrariCannyEpsilon's 0
+  Eigen::Matrix<double, 6, 6> moment = Eigen::Matrix<double, 6, 6>::Zero();
+  for (const Wrench& w : wrenches) {
+    ASSEMBLE_THROW_UNLESS(w.allFinite(), "Ferrari-Canny bound: a wrench is not finite");
+    moment += w * w.transpose();
+  }
+  // Eigenvalues ascending: columns 0-2 are the directions in which the hull is thinnest.
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(moment);
+  using Point = boost::geometry::model::d2::point_xy<double>;
+  double bound = std::numeric_limits<double>::infinity();
+  for (const auto& [a, b] : {std::pair{0, 1}, std::pair{0, 2}, std::pair{1, 2}}) {
+    const Wrench e1 = eigen.eigenvectors().col(a), e2 = eigen.eigenvectors().col(b);
+    boost::geometry::model::multi_point<Point> points;
+    for (const Wrench& w : wrenches) points.emplace_back(e1.dot(w), e2.dot(w));
+    boost::geometry::model::ring<Point> hull;
+    boost::geometry::convex_hull(points, hull);
+    // Closed ring: the last point repeats the first. Each edge's line keeps the hull on the side
+    // of the vertices' centroid; the origin's distance to it on that side (negative: outside).
+    const std::size_t m = hull.size() >= 1 ? hull.size() - 1 : 0;
+    if (m < 3) return kFloor;  // a flat projection: the hull has no 6-D interior
+    Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < m; ++i) centroid += Eigen::Vector2d(hull[i].x(), hull[i].y());
+    centroid /= static_cast<double>(m);
+    double radius = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < m; ++i) {
+      const Eigen::Vector2d p(hull[i].x(), hull[i].y()), q(hull[i + 1].x(), hull[i + 1].y());
+      const Eigen::Vector2d edge = q - p;
+      if (!(edge.norm() > 0)) continue;
+      Eigen::Vector2d normal(edge.y(), -edge.x());
+      normal.normalize();
+      if (normal.dot(centroid - p) > 0) normal = -normal;  // outward
+      radius = std::min(radius, normal.dot(p));              // origin's distance inside
+    }
+    if (!(radius > 0)) return kFloor;  // the origin is outside (or on) this projection
+    bound = std::min(bound, radius);
+  }
+  return bound * (1 + 1e-9) + kFloor;
 }
 
 }  // namespace assemble::contact

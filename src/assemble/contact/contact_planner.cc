@@ -129,10 +129,10 @@ Verdict CheckTool(const std::vector<Solid>& tool, const MotionContext& motion,
   return Verdict::kFeasible;
 }
 
-// The first `wanted` indices in [0, count) (count: the least `available(end)` that is below
-// `end`, asked before each block; it may make more indices as they are needed) whose evaluation is feasible and that `accept` (called
+// The first `wanted` indices in [0, count) whose evaluation is feasible and that `accept` (called
 // in index order on feasible ones) takes, checking blocks in parallel (the first block as wide as
-// the thread pool, then doubling up to 256). Verdicts of every index up to and including the last
+// the thread pool, then doubling up to 256). `available(end)` is asked before each block and may
+// make the indices up to `end` as they are needed; fewer than `end` means that is all there are. Verdicts of every index up to and including the last
 // one found (or all, when fewer are found) are appended to `verdicts`, so the counts do not depend
 // on the number of threads.
 template <typename Available, typename Evaluate, typename Accept>

@@ -48,6 +48,9 @@ set(_assemble_vdb_module_dir /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
 list(APPEND CMAKE_MODULE_PATH ${_assemble_vdb_module_dir})
 find_package(OpenVDB REQUIRED)
 list(REMOVE_ITEM CMAKE_MODULE_PATH ${_assemble_vdb_module_dir})
+# Header-only Boost (after OpenVDB, whose Find module asks for Boost.Iostreams itself):
+# Boost.Geometry's 2-D convex hull for the contact level's Ferrari–Canny bound.
+find_package(Boost 1.74 REQUIRED)
 
 include(cmake/AssembleModule.cmake)
 

@@ -11,6 +11,7 @@ packages=(
   libfcl-dev libccd-dev               # collision and distance (BVH of OBBRSS)
   libassimp-dev libtinyobjloader-dev  # mesh readers
   libqhull-dev                        # convex hulls, Ferrari–Canny wrench hulls
+  libboost-dev                        # header-only Boost.Geometry (2-D hulls for the ε bound)
   libnlopt-cxx-dev                    # SLSQP for push forces (pulls libnlopt-dev: NLopt::nlopt)
   libopenvdb-dev libboost-iostreams-dev  # signed distance fields (OpenVDB's Find module needs Boost.Iostreams)
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev  # motion planning (OMPL_LIBRARIES names these Boost libraries)

@@ -6,4 +6,4 @@ assemble_add_module(contact
     gripper.cc
     push.cc
   PUBLIC_DEPS assemble::geometry
-  PRIVATE_DEPS TBB::tbb Qhull::qhull_r NLopt::nlopt nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS TBB::tbb Qhull::qhull_r NLopt::nlopt nlohmann_json::nlohmann_json Boost::headers)

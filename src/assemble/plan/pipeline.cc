@@ -263,7 +263,7 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   // Steps still without a contact: the free-space motion planned once more with a gripper held
   // in it. Both motions above are planned for the part alone, with only a height rule for
   // whatever holds it, so a grasp that clears the pick and the insertion can still hit the
-  // table or a part in between (the IKEA table's long rails turned on their way in). Here each
+  // table or a part in between (the IKEA bookcase's step 5: every such grasp did). Here each
   // of the step's best grasps that clear its pick and insertion (at most kToolCandidates, best ε
   // first) is attached to the part (contact::GripperMesh) and RRT-Connect keeps it clear too; the
   // contact level then checks the new motion as any other, and the first that gives a contact is

@@ -27,11 +27,7 @@ geometry::CollisionRequest NoContacts() {
 bool GripperHitsAlong(const ContactResult& r, const ContactPlanner& planner,
                       const std::vector<Eigen::Isometry3d>& motion,
                       const geometry::CollisionMesh& obstacle) {
-  GraspPair pair;
-  pair.points = {r.points_P[0], r.points_P[1]};
-  pair.normals = {r.normals_P[0], r.normals_P[1]};
-  pair.width = r.width;
-  const geometry::CollisionMesh gripper(GripperMesh(pair, r.X_PG, planner.gripper()));
+  const geometry::CollisionMesh gripper(GripperMesh(GraspPairOf(r), r.X_PG, planner.gripper()));
   for (const Eigen::Isometry3d& X : DensifyMotion(motion, r.motion_step / 4, 20)) {
     if (geometry::Collide(gripper, X, obstacle, Eigen::Isometry3d::Identity(), NoContacts())
             .collides)
@@ -208,10 +204,8 @@ TEST(ContactPlannerTest, AThickerTileOnTheTableIsHeldByTheFingertips) {
   EXPECT_NEAR(r.approach_W.z(), -1.0, 1e-9);
   const double shift = (0.5 * (r.points_P[0] + r.points_P[1]) - r.X_PG.translation()).norm();
   EXPECT_NEAR(shift, kPadOffsetFractions[1][1] * planner.gripper().pad_height, 1e-9);
-  GraspPair pair;
-  pair.points = {r.points_P[0], r.points_P[1]};
-  pair.normals = {r.normals_P[0], r.normals_P[1]};
-  pair.width = r.width;
+  const GraspPair pair = GraspPairOf(r);
+  EXPECT_EQ(pair.epsilon, r.quality);
   for (const Eigen::Isometry3d& X : q.motion_W) {
     for (const Eigen::Vector3d& v : GripperMesh(pair, r.X_PG, planner.gripper()).vertices) {
       EXPECT_GE((X * v).z(), -0.05);

@@ -219,6 +219,12 @@ TEST(MotionPlannerTest, AHeldToolIsKeptClearOfTheTableAndThePartsAlongTheFreeSpa
       PlanMotions(assembly, scene.order, scene.removal_paths, rest, options).motions[2];
   EXPECT_EQ(blocked.status, MotionStatus::kStartInCollision);
   EXPECT_NE(blocked.message.find("the table (the tool"), std::string::npos) << blocked.message;
+  // A tool without a usable thinnest width would make the validity step 0: refused.
+  AttachedTool unsized = tool;
+  unsized.thinnest = 0;
+  options.tools[2] = unsized;
+  EXPECT_THROW(PlanMotions(assembly, scene.order, scene.removal_paths, rest, options),
+               PreconditionError);
 }
 
 TEST(MotionPlannerTest, PegEntersItsHoleOnlyThroughTheReversedRemoval) {

@@ -132,9 +132,9 @@ Verdict CheckTool(const std::vector<Solid>& tool, const MotionContext& motion,
 // The first `wanted` indices in [0, count) whose evaluation is feasible and that `accept` (called
 // in index order on feasible ones) takes, checking blocks in parallel (the first block as wide as
 // the thread pool, then doubling up to 256). `available(end)` is asked before each block and may
-// make the indices up to `end` as they are needed; fewer than `end` means that is all there are. Verdicts of every index up to and including the last
-// one found (or all, when fewer are found) are appended to `verdicts`, so the counts do not depend
-// on the number of threads.
+// make the indices up to `end` as they are needed; fewer than `end` means that is all there are.
+// Verdicts of every index up to and including the last one found (or all, when fewer are found)
+// are appended to `verdicts`, so the counts do not depend on the number of threads.
 template <typename Available, typename Evaluate, typename Accept>
 std::vector<std::size_t> FeasibleInOrder(const Available& available, const Evaluate& evaluate,
                                          const Accept& accept, std::size_t wanted,
@@ -169,6 +169,17 @@ bool Memoised(std::atomic<std::uint8_t>& slot, const std::function<bool()>& comp
 }
 
 }  // namespace
+
+GraspPair GraspPairOf(const ContactResult& grasp) {
+  ASSEMBLE_THROW_UNLESS(grasp.points_P.size() == 2 && grasp.normals_P.size() == 2,
+                        "a grasp result has two contacts, this one {}", grasp.points_P.size());
+  GraspPair pair;
+  pair.points = {grasp.points_P[0], grasp.points_P[1]};
+  pair.normals = {grasp.normals_P[0], grasp.normals_P[1]};
+  pair.width = grasp.width;
+  pair.epsilon = grasp.quality;
+  return pair;
+}
 
 std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d>& motion_W,
                                              double step, double radius,

@@ -102,6 +102,10 @@ struct ContactResult {
   double motion_step = 0;              ///< the largest gripper-point travel between two of them
 };
 
+/// The antipodal pair of a grasp result (its contacts, normals and width, part frame; ε
+/// is its quality), e.g. to rebuild its gripper with GripperMesh(GraspPairOf(r), r.X_PG, gripper).
+GraspPair GraspPairOf(const ContactResult& grasp);
+
 /// Everything a report on one motion lists (`assemble contacts`): the best feasible grasps,
 /// distinct pairs in ranking order; the push fallback computed whether or not a grasp exists
 /// (status kNone with its reason when there is none); and the contact Plan() would return. The

@@ -501,6 +501,19 @@ MotionPlan PlanMotions(const geometry::Assembly& assembly, const std::vector<std
   ASSEMBLE_THROW_UNLESS(
       options.time_budget_s > 0 && options.resolution_fraction > 0 && options.check_fraction > 0,
       "PlanMotions: time budget, resolution and check fractions must be positive");
+  for (std::size_t k = 0; k < options.tools.size(); ++k) {
+    const AttachedTool& tool = options.tools[k];
+    if (tool.empty()) continue;
+    ASSEMBLE_THROW_UNLESS(std::isfinite(tool.thinnest) && tool.thinnest > 0,
+                          "PlanMotions: the tool of step {} needs a finite thinnest width > 0, "
+                          "got {}",
+                          k, tool.thinnest);
+    for (const Eigen::Vector3d& v : tool.mesh_P.vertices) {
+      ASSEMBLE_THROW_UNLESS(v.allFinite(), "PlanMotions: the tool of step {} has a non-finite "
+                                           "vertex",
+                            k);
+    }
+  }
   std::vector<bool> seen(n, false);
   const double tolerance = 1e-6 * assembly.Diagonal();
   std::vector<StepInput> steps;

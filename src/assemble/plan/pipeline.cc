@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <limits>
+#include <numeric>
+#include <string>
 
 #include "assemble/common/log.h"
 #include "assemble/common/timer.h"
@@ -229,35 +231,55 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   });
   plan.times.contact_ms = clock.ElapsedMs();
 
-  // Steps left without a contact: their motion again with the other ending (the motion is
-  // planned for the part alone, so whether a grasp survives coming straight down onto the
-  // insertion start or coming in low from the side is only known here), kept when it gives one.
-  std::vector<std::size_t> retry;
-  for (std::size_t k = 0; k < n; ++k) {
-    if (result.steps[k].contact_status == contact::ContactStatus::kNone) retry.push_back(k);
-  }
-  if (!retry.empty() && motion_options.tool_reach > 0) {
+  // Of `steps`, those without a contact so far.
+  const auto without_contact = [&](const std::vector<std::size_t>& steps) {
+    std::vector<std::size_t> left;
+    for (std::size_t k : steps) {
+      if (result.steps[k].contact_status == contact::ContactStatus::kNone) left.push_back(k);
+    }
+    return left;
+  };
+  // `steps` planned again with `retry` (only_steps set here): each keeps its new motion when
+  // the contact level finds a contact along it. `label` names the attempt in debug messages.
+  const auto plan_again = [&](motion::MotionOptions retry, std::vector<std::size_t> steps,
+                              const std::string& label) {
+    retry.only_steps = std::move(steps);
+    if (retry.only_steps.empty()) return;
     clock.Restart();
-    motion::MotionOptions other = motion_options;
-    other.descend_onto_insertion = !motion_options.descend_onto_insertion;
-    other.only_steps = retry;
     const motion::MotionPlan again = motion::PlanMotions(assembly, sequence.order,
                                                          sequence.removal_paths, plan.X_WP_rest,
-                                                         other);
+                                                         retry);
     plan.times.motion_ms += clock.ElapsedMs();
     clock.Restart();
-    tbb::parallel_for(std::size_t{0}, retry.size(), [&](std::size_t r) {
-      const std::size_t k = retry[r];
-      if (again.motions[k].status != motion::MotionStatus::kSolved) return;
+    tbb::parallel_for(std::size_t{0}, retry.only_steps.size(), [&](std::size_t r) {
+      const std::size_t k = retry.only_steps[r];
+      if (again.motions[k].status != motion::MotionStatus::kSolved) {
+        log::Debug("step {} ({}): no motion: {}", k + 1, label, again.motions[k].message);
+        return;
+      }
       PlanStep step;
       StepReport report;
       solve_step(k, again.motions[k], step, report);
-      if (report.contact_status == contact::ContactStatus::kNone) return;
+      if (report.contact_status == contact::ContactStatus::kNone) {
+        log::Debug("step {} ({}): no contact: {}", k + 1, label, report.contact_reason);
+        return;
+      }
       report.rrt_ms += result.steps[k].rrt_ms;
       plan.steps[k] = std::move(step);
       result.steps[k] = std::move(report);
     });
     plan.times.contact_ms += clock.ElapsedMs();
+  };
+  std::vector<std::size_t> all_steps(n);
+  std::iota(all_steps.begin(), all_steps.end(), std::size_t{0});
+
+  // Steps left without a contact: their motion again with the other ending (the motion is
+  // planned for the part alone, so whether a grasp survives coming straight down onto the
+  // insertion start or coming in low from the side is only known here).
+  if (motion_options.tool_reach > 0) {
+    motion::MotionOptions other = motion_options;
+    other.descend_onto_insertion = !motion_options.descend_onto_insertion;
+    plan_again(other, without_contact(all_steps), "the other ending");
   }
 
   // Steps still without a contact: the free-space motion planned once more with a gripper held
@@ -269,73 +291,39 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   // contact level then checks the new motion as any other, and the first that gives a contact is
   // kept.
   constexpr std::size_t kToolCandidates = 3;
-  std::vector<std::size_t> toolless;
-  for (std::size_t k = 0; k < n; ++k) {
-    if (result.steps[k].contact_status == contact::ContactStatus::kNone) toolless.push_back(k);
-  }
-  if (!toolless.empty()) {
-    clock.Restart();
-    std::vector<std::vector<motion::AttachedTool>> tools(n);
-    tbb::parallel_for(std::size_t{0}, toolless.size(), [&](std::size_t r) {
-      const std::size_t k = toolless[r];
-      const std::size_t part = sequence.order[k];
-      contact::ContactQuery query = pick_and_insert(part, plan.X_WP_rest[part]);
-      for (std::size_t q : motions.motions[k].resting_parts) {
-        query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), plan.X_WP_rest[q]});
-      }
-      for (const contact::ContactResult& grasp : contacts.Report(query, kToolCandidates).grasps) {
-        contact::GraspPair pair;
-        pair.points = {grasp.points_P[0], grasp.points_P[1]};
-        pair.normals = {grasp.normals_P[0], grasp.normals_P[1]};
-        pair.width = grasp.width;
-        motion::AttachedTool tool;
-        tool.mesh_P = contact::GripperMesh(pair, grasp.X_PG, g);
-        tool.thinnest = std::numeric_limits<double>::infinity();
-        for (const contact::ToolBox& box : contact::GripperBoxes(pair, grasp.X_PG, g)) {
-          tool.thinnest = std::min(tool.thinnest, box.size.minCoeff());
-        }
-        tools[k].push_back(std::move(tool));
-      }
-      log::Debug("step {}: {} grasps clear the pick and the insertion", k + 1, tools[k].size());
-    });
-    plan.times.contact_ms += clock.ElapsedMs();
-    for (std::size_t c = 0; c < kToolCandidates; ++c) {
-      motion::MotionOptions held = motion_options;
-      held.tools.resize(n);
-      for (std::size_t k : toolless) {
-        if (result.steps[k].contact_status != contact::ContactStatus::kNone) continue;
-        if (c >= tools[k].size()) continue;
-        held.only_steps.push_back(k);
-        held.tools[k] = tools[k][c];
-      }
-      if (held.only_steps.empty()) break;
-      clock.Restart();
-      const motion::MotionPlan again = motion::PlanMotions(assembly, sequence.order,
-                                                           sequence.removal_paths, plan.X_WP_rest,
-                                                           held);
-      plan.times.motion_ms += clock.ElapsedMs();
-      clock.Restart();
-      tbb::parallel_for(std::size_t{0}, held.only_steps.size(), [&](std::size_t r) {
-        const std::size_t k = held.only_steps[r];
-        if (again.motions[k].status != motion::MotionStatus::kSolved) {
-          log::Debug("step {} with grasp {} held: no motion: {}", k + 1, c + 1,
-                     again.motions[k].message);
-          return;
-        }
-        PlanStep step;
-        StepReport report;
-        solve_step(k, again.motions[k], step, report);
-        if (report.contact_status == contact::ContactStatus::kNone) {
-          log::Debug("step {} with grasp {} held: no contact: {}", k + 1, c + 1,
-                     report.contact_reason);
-          return;
-        }
-        report.rrt_ms += result.steps[k].rrt_ms;
-        plan.steps[k] = std::move(step);
-        result.steps[k] = std::move(report);
-      });
-      plan.times.contact_ms += clock.ElapsedMs();
+  const std::vector<std::size_t> toolless = without_contact(all_steps);
+  std::vector<std::vector<motion::AttachedTool>> tools(n);
+  clock.Restart();
+  tbb::parallel_for(std::size_t{0}, toolless.size(), [&](std::size_t r) {
+    const std::size_t k = toolless[r];
+    const std::size_t part = sequence.order[k];
+    contact::ContactQuery query = pick_and_insert(part, plan.X_WP_rest[part]);
+    for (std::size_t q : motions.motions[k].resting_parts) {
+      query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), plan.X_WP_rest[q]});
     }
+    for (const contact::ContactResult& grasp : contacts.Report(query, kToolCandidates).grasps) {
+      const contact::GraspPair pair = contact::GraspPairOf(grasp);
+      motion::AttachedTool tool;
+      tool.mesh_P = contact::GripperMesh(pair, grasp.X_PG, g);
+      tool.thinnest = std::numeric_limits<double>::infinity();
+      for (const contact::ToolBox& box : contact::GripperBoxes(pair, grasp.X_PG, g)) {
+        tool.thinnest = std::min(tool.thinnest, box.size.minCoeff());
+      }
+      tools[k].push_back(std::move(tool));
+    }
+    log::Debug("step {}: {} grasps clear the pick and the insertion", k + 1, tools[k].size());
+  });
+  plan.times.contact_ms += clock.ElapsedMs();
+  for (std::size_t c = 0; c < kToolCandidates; ++c) {
+    motion::MotionOptions held = motion_options;
+    held.tools.resize(n);
+    std::vector<std::size_t> steps;
+    for (std::size_t k : without_contact(toolless)) {
+      if (c >= tools[k].size()) continue;
+      steps.push_back(k);
+      held.tools[k] = tools[k][c];
+    }
+    plan_again(held, steps, fmt::format("grasp {} held", c + 1));
   }
   plan.times.total_ms = total.ElapsedMs();
 

@@ -48,6 +48,7 @@ assemble_add_test(geometry_test
     geometry/collision_test.cc
     geometry/sdf_test.cc
     geometry/assembly_test.cc
+    geometry/congruence_test.cc
   LABELS unit DEPS assemble::geometry)
 assemble_add_test(io_test
   SOURCES io/mesh_reader_test.cc io/assembly_loader_test.cc io/inspect_test.cc

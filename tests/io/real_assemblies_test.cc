@@ -52,5 +52,27 @@ TEST(RealAssembliesTest, FabricaBeamMatchesTheBundledCopy) {
   }
 }
 
+// The car's four wheels and the stool's four legs and four rungs are moved copies: one field
+// each, shared. The beam's two pairs have the same counts and area but are not copies.
+TEST(RealAssembliesTest, MovedCopiesShareOneSignedDistanceField) {
+  const fs::path fabrica = testing::AssembliesDir() / "fabrica";
+  if (!fs::exists(fabrica / "car") || !fs::exists(fabrica / "stool_circular")) {
+    GTEST_SKIP() << "no car or stool under " << fabrica;
+  }
+  auto moved = [](const geometry::Assembly& assembly) {
+    std::set<std::string> ids;
+    for (std::size_t i = 0; i < assembly.num_parts(); ++i) {
+      if (assembly.geometry(i).sdf().moved()) ids.insert(assembly.part(i).id);
+    }
+    return ids;
+  };
+  EXPECT_EQ(moved(LoadAssembly(fabrica / "car").assembly), (std::set<std::string>{"3", "4", "5"}));
+  EXPECT_EQ(moved(LoadAssembly(fabrica / "stool_circular").assembly),
+            (std::set<std::string>{"3", "4", "5", "6", "7", "8"}));
+  if (fs::exists(fabrica / "beam")) {
+    EXPECT_TRUE(moved(LoadAssembly(fabrica / "beam").assembly).empty());
+  }
+}
+
 }  // namespace
 }  // namespace assemble::io

@@ -282,12 +282,16 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
   // surface area in voxels and the triangle count (measured: ~0.8 µs per band voxel, ~18 µs per
   // triangle). The parts are taken longest first from a shared counter (longest-processing-time
   // scheduling), so the last part to start is a short one and no core idles waiting on a long one.
+  // A part that may be a moved copy of another (PartGeometry::copy_of) usually shares that part's
+  // field and costs its samples only, so such parts go last, when their sources are being built.
   std::vector<std::size_t> order(n);
   std::vector<double> cost(n);
   for (std::size_t i = 0; i < n; ++i) {
     const geometry::TriangleMesh& mesh = assembly.part(i).mesh;
     const double voxel = mesh.Diagonal() / geometry::SdfOptions{}.resolution;
-    cost[i] = 3.2 * mesh.SurfaceArea() / (voxel * voxel) + 18.0 * mesh.faces.size();
+    cost[i] = assembly.geometry(i).copy_of() != nullptr
+                  ? 0.0
+                  : 3.2 * mesh.SurfaceArea() / (voxel * voxel) + 18.0 * mesh.faces.size();
     order[i] = i;
   }
   std::stable_sort(order.begin(), order.end(),

@@ -2,6 +2,7 @@ assemble_add_module(geometry
   SOURCES
     assembly.cc
     collision.cc
+    congruence.cc
     convex_hull.cc
     mass_properties.cc
     mesh_penetration.cc

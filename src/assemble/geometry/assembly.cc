@@ -8,6 +8,8 @@
 #include <tbb/task_arena.h>
 
 #include "assemble/common/error.h"
+#include "assemble/common/log.h"
+#include "assemble/geometry/congruence.h"
 
 namespace assemble::geometry {
 
@@ -54,6 +56,7 @@ struct PartGeometry::Cache {
   MassProperties mass;
   std::unique_ptr<CollisionMesh> collision;
   std::shared_ptr<const SignedDistanceField> sdf;
+  std::vector<std::string> sdf_warnings;  // the build's, which copies repeat
   SurfaceSamples samples;
   std::mutex uniform_mutex;
   // Node-based: references handed out stay valid while others are added.
@@ -66,7 +69,8 @@ struct PartGeometry::Cache {
   }
 };
 
-PartGeometry::PartGeometry(const Part& part) : part_(part), cache_(std::make_unique<Cache>()) {}
+PartGeometry::PartGeometry(const Part& part, const PartGeometry* copy_of)
+    : part_(part), copy_of_(copy_of), cache_(std::make_unique<Cache>()) {}
 PartGeometry::~PartGeometry() = default;
 
 const MassProperties& PartGeometry::mass_properties() const {
@@ -88,10 +92,28 @@ const CollisionMesh& PartGeometry::collision_mesh() const {
 
 const SignedDistanceField& PartGeometry::sdf() const {
   std::call_once(cache_->sdf_once, [this] {
+    if (copy_of_ != nullptr) {
+      // Within a hundredth of the source's voxel, far below what its lookups resolve.
+      const TriangleMesh& source = copy_of_->part().mesh;
+      const double tolerance = 1e-2 * source.Diagonal() / SdfOptions{}.resolution;
+      if (const auto X_PS = CongruentPose(copy_of_->collision_mesh(), part_.mesh, tolerance)) {
+        // The source's own call_once (built by whichever thread asks first); the grid outlives
+        // it in the moved field.
+        copy_of_->sdf();
+        cache_->sdf = SignedDistanceField::Moved(copy_of_->cache_->sdf, *X_PS);
+        cache_->sdf_warnings = copy_of_->cache_->sdf_warnings;
+        cache_->AddWarnings(cache_->sdf_warnings);
+        log::Debug("part {} is a moved copy of part {}: it shares its signed distance field",
+                   part_.id, copy_of_->part().id);
+        return;
+      }
+      log::Debug("part {} has part {}'s vertex and face counts and area but is not a moved copy "
+                 "of it: it builds its own signed distance field",
+                 part_.id, copy_of_->part().id);
+    }
     Isolated([this] {
-      std::vector<std::string> warnings;
-      cache_->sdf = SignedDistanceField::Build(part_.mesh, SdfOptions{}, &warnings);
-      cache_->AddWarnings(warnings);
+      cache_->sdf = SignedDistanceField::Build(part_.mesh, SdfOptions{}, &cache_->sdf_warnings);
+      cache_->AddWarnings(cache_->sdf_warnings);
     });
   });
   return *cache_->sdf;
@@ -127,7 +149,23 @@ Assembly::Assembly(std::string name, std::vector<Part> parts, Units units, Eigen
   ASSEMBLE_THROW_UNLESS(up_.norm() > 0, "Assembly: the up vector must be non-zero");
   up_.normalize();
   geometry_.reserve(parts_.size());
-  for (const Part& part : parts_) geometry_.push_back(std::make_unique<PartGeometry>(part));
+  // A part that may be a moved copy of an earlier one (the first with its vertex and face counts
+  // and area) names it; its sdf() confirms the copy (CongruentPose) before sharing that field.
+  std::vector<double> areas;
+  for (const Part& part : parts_) {
+    areas.push_back(part.mesh.SurfaceArea());
+    const PartGeometry* copy_of = nullptr;
+    for (std::size_t s = 0; s + 1 < areas.size() && copy_of == nullptr; ++s) {
+      const TriangleMesh& source = parts_[s].mesh;
+      if (geometry_[s]->copy_of() == nullptr && !part.mesh.empty() &&
+          source.vertices.size() == part.mesh.vertices.size() &&
+          source.faces.size() == part.mesh.faces.size() &&
+          std::abs(areas[s] - areas.back()) <= 1e-6 * areas[s]) {
+        copy_of = geometry_[s].get();
+      }
+    }
+    geometry_.push_back(std::make_unique<PartGeometry>(part, copy_of));
+  }
 }
 
 Assembly::Assembly(Assembly&&) noexcept = default;

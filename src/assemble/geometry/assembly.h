@@ -39,14 +39,20 @@ struct Part {
 /// thread-safe (std::call_once); the returned references live as long as the Assembly.
 class PartGeometry {
  public:
-  explicit PartGeometry(const Part& part);
+  /// `copy_of`: an earlier part whose mesh this one's may be a moved copy of (the same vertex and
+  /// face counts and area). sdf() then checks it (CongruentPose) and, when it is one, moves that
+  /// part's field instead of building one. It must outlive this object.
+  explicit PartGeometry(const Part& part, const PartGeometry* copy_of = nullptr);
   ~PartGeometry();
 
   const Part& part() const { return part_; }
+  /// The part this one may be a moved copy of (see the constructor), or nullptr.
+  const PartGeometry* copy_of() const { return copy_of_; }
 
   const MassProperties& mass_properties() const;
   const CollisionMesh& collision_mesh() const;
-  /// The signed distance field at the default SdfOptions.
+  /// The signed distance field at the default SdfOptions. A moved copy's is its source's, moved
+  /// (SignedDistanceField::Moved): one grid serves every copy of a mesh.
   const SignedDistanceField& sdf() const;
   /// 1024 evenly spread surface samples (seed 0), in the part frame.
   const SurfaceSamples& samples() const;
@@ -61,11 +67,14 @@ class PartGeometry {
  private:
   struct Cache;
   const Part& part_;
+  const PartGeometry* copy_of_;
   std::unique_ptr<Cache> cache_;
 };
 
 /// The target blueprint: parts, poses, units, up. Immutable once built; derived geometry is
-/// cached per part and shared read-only across threads.
+/// cached per part and shared read-only across threads. A part whose mesh is a moved (or mirrored)
+/// copy of an earlier part's, within a hundredth of that part's default SDF voxel (CongruentPose),
+/// shares its signed distance field: the car's four wheels, a generated stack's washers.
 class Assembly {
  public:
   Assembly(std::string name, std::vector<Part> parts, Units units, Eigen::Vector3d up);

@@ -9,6 +9,8 @@
 
 #include <fmt/format.h>
 
+#include "assemble/geometry/point_grid.h"
+
 namespace assemble::geometry {
 namespace {
 
@@ -25,12 +27,6 @@ int Find(std::vector<int>& parent, int x) {
   }
   return x;
 }
-
-struct CellHash {
-  std::size_t operator()(const std::array<std::int64_t, 3>& c) const {
-    return static_cast<std::size_t>(c[0] * 73856093LL ^ c[1] * 19349663LL ^ c[2] * 83492791LL);
-  }
-};
 
 }  // namespace
 
@@ -98,34 +94,14 @@ TriangleMesh CleanMesh(const TriangleMesh& mesh, const CleanOptions& options, Me
   TriangleMesh result;
   result.vertices.reserve(mesh.vertices.size());
   if (tolerance > 0) {
-    std::unordered_map<std::array<std::int64_t, 3>, std::vector<int>, CellHash> grid;
-    grid.reserve(mesh.vertices.size());
-    const Eigen::Vector3d origin = mesh.Bounds().min();
+    PointGrid grid(tolerance, mesh.Bounds().min(), &result.vertices);
     for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
       const Eigen::Vector3d& p = mesh.vertices[i];
-      const Eigen::Vector3d q = (p - origin) / tolerance;
-      const std::array<std::int64_t, 3> cell = {static_cast<std::int64_t>(std::floor(q.x())),
-                                                static_cast<std::int64_t>(std::floor(q.y())),
-                                                static_cast<std::int64_t>(std::floor(q.z()))};
-      int match = -1;
-      for (int dx = -1; dx <= 1 && match < 0; ++dx) {
-        for (int dy = -1; dy <= 1 && match < 0; ++dy) {
-          for (int dz = -1; dz <= 1 && match < 0; ++dz) {
-            const auto it = grid.find({cell[0] + dx, cell[1] + dy, cell[2] + dz});
-            if (it == grid.end()) continue;
-            for (int candidate : it->second) {
-              if ((result.vertices[candidate] - p).norm() <= tolerance) {
-                match = candidate;
-                break;
-              }
-            }
-          }
-        }
-      }
+      int match = grid.Find(p, [](int) { return true; });
       if (match < 0) {
         match = static_cast<int>(result.vertices.size());
         result.vertices.push_back(p);
-        grid[cell].push_back(match);
+        grid.Insert(match, p);
       } else {
         ++r.welded_vertices;
       }

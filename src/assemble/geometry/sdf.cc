@@ -93,15 +93,16 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
   field->voxel_size_ = voxel;
   field->exterior_band_ = options.exterior_band_voxels * voxel;
   field->interior_band_ = interior_voxels * voxel;
-  field->grid_ = std::make_unique<Grid>();
-  field->grid_->grid = MeshToSdf(mesh, voxel, static_cast<float>(options.exterior_band_voxels),
-                                 static_cast<float>(interior_voxels));
+  auto grid = std::make_shared<Grid>();
+  field->grid_ = grid;
+  grid->grid = MeshToSdf(mesh, voxel, static_cast<float>(options.exterior_band_voxels),
+                         static_cast<float>(interior_voxels));
   if (SignMismatchFraction(mesh, *field) > 0.1) {
     std::size_t loops = 0;
     const TriangleMesh repaired = FillHoles(mesh, &loops);
-    auto keep = std::move(field->grid_->grid);
-    field->grid_->grid = MeshToSdf(repaired, voxel, static_cast<float>(options.exterior_band_voxels),
-                                   static_cast<float>(interior_voxels));
+    auto keep = std::move(grid->grid);
+    grid->grid = MeshToSdf(repaired, voxel, static_cast<float>(options.exterior_band_voxels),
+                           static_cast<float>(interior_voxels));
     if (loops > 0 && SignMismatchFraction(mesh, *field) <= 0.1) {
       field->repaired_ = true;
       if (warnings) {
@@ -111,7 +112,7 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
             loops));
       }
     } else {
-      field->grid_->grid = std::move(keep);
+      grid->grid = std::move(keep);
       field->sign_reliable_ = false;
       if (warnings) {
         warnings->push_back(
@@ -121,6 +122,16 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
     }
   }
   return field;
+}
+
+std::shared_ptr<const SignedDistanceField> SignedDistanceField::Moved(
+    std::shared_ptr<const SignedDistanceField> field, const Eigen::Isometry3d& X_CF) {
+  ASSEMBLE_THROW_UNLESS(field != nullptr && X_CF.matrix().allFinite(),
+                        "SignedDistanceField::Moved: no field or a non-finite pose");
+  std::shared_ptr<SignedDistanceField> moved(new SignedDistanceField(*field));
+  moved->X_GF_ = field->X_GF_ * X_CF.inverse();
+  moved->moved_ = true;
+  return moved;
 }
 
 std::size_t SignedDistanceField::active_voxels() const {
@@ -137,6 +148,13 @@ SignedDistanceField::Query::~Query() = default;
 SignedDistanceField::Query::Query(Query&&) noexcept = default;
 
 SdfSample SignedDistanceField::Query::Evaluate(const Eigen::Vector3d& p) const {
+  if (!field_->moved_) return EvaluateInGrid(p);
+  SdfSample sample = EvaluateInGrid(field_->X_GF_ * p);
+  sample.gradient = field_->X_GF_.linear().transpose() * sample.gradient;
+  return sample;
+}
+
+SdfSample SignedDistanceField::Query::EvaluateInGrid(const Eigen::Vector3d& p) const {
   // Trilinear interpolation of the 8 voxel values around p and the interpolant's exact gradient:
   // as fast as OpenVDB's BoxSampler for the value alone (measured in ../shared/DEPENDENCIES.md).
   const double h = field_->voxel_size_;
@@ -223,7 +241,18 @@ VolumeMoments VoxelVolumeMoments(const SignedDistanceField& field) {
     moments.second += volume * (centre * centre.transpose()) +
                       (volume / 12.0) * size.cwiseProduct(size).asDiagonal().toDenseMatrix();
   }
-  return moments;
+  if (!field.moved_) return moments;
+  // Into the field's frame: x = R x_G + t with (R, t) = X_GF⁻¹.
+  const Eigen::Isometry3d X_FG = field.X_GF_.inverse();
+  const Eigen::Matrix3d R = X_FG.linear();
+  const Eigen::Vector3d t = X_FG.translation();
+  const Eigen::Vector3d first = R * moments.first;
+  VolumeMoments result;
+  result.volume = moments.volume;
+  result.first = first + moments.volume * t;
+  result.second = R * moments.second * R.transpose() + first * t.transpose() +
+                  t * first.transpose() + moments.volume * (t * t.transpose());
+  return result;
 }
 
 }  // namespace assemble::geometry

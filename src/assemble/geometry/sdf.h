@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "assemble/geometry/mass_properties.h"
 #include "assemble/geometry/triangle_mesh.h"
@@ -47,6 +47,14 @@ class SignedDistanceField {
   static std::shared_ptr<const SignedDistanceField> Build(const TriangleMesh& mesh,
                                                           const SdfOptions& options,
                                                           std::vector<std::string>* warnings);
+  /// The field of a moved copy of `field`'s mesh, sharing its grid (nothing is built): `X_CF`
+  /// carries the field's frame F onto the copy's frame C (a copy vertex is `X_CF` times the
+  /// original's). Lookups map their point into F and the gradient back into C. Distances are
+  /// invariant under a rigid motion, so this is the copy's field, sampled on the original's voxel
+  /// lattice (a rotated copy's own build would pick other voxels and, from its rotated bounding
+  /// box, another voxel size). Bands, flags and memory are the original's.
+  static std::shared_ptr<const SignedDistanceField> Moved(
+      std::shared_ptr<const SignedDistanceField> field, const Eigen::Isometry3d& X_CF);
   ~SignedDistanceField();
 
   double voxel_size() const { return voxel_size_; }
@@ -55,7 +63,9 @@ class SignedDistanceField {
   bool sign_reliable() const { return sign_reliable_; }
   bool repaired() const { return repaired_; }
   std::size_t active_voxels() const;
-  std::size_t memory_bytes() const;
+  std::size_t memory_bytes() const;  ///< of the grid, which moved copies share
+  /// True for a field made by Moved (it shares another's grid).
+  bool moved() const { return moved_; }
 
   /// Thread-local lookups. Points in the mesh's frame.
   class Query {
@@ -67,6 +77,7 @@ class SignedDistanceField {
     double Distance(const Eigen::Vector3d& p) const { return Evaluate(p).distance; }
 
    private:
+    SdfSample EvaluateInGrid(const Eigen::Vector3d& p_G) const;  // p in the grid's frame
     struct Accessor;
     const SignedDistanceField* field_;
     std::unique_ptr<Accessor> accessor_;
@@ -76,7 +87,11 @@ class SignedDistanceField {
 
  private:
   SignedDistanceField() = default;
-  std::unique_ptr<Grid> grid_;
+  SignedDistanceField(const SignedDistanceField&) = default;  // for Moved: shares the grid
+  std::shared_ptr<const Grid> grid_;
+  /// Maps this field's frame to the grid's (identity unless moved_).
+  Eigen::Isometry3d X_GF_ = Eigen::Isometry3d::Identity();
+  bool moved_ = false;
   double voxel_size_ = 0;
   double exterior_band_ = 0;
   double interior_band_ = 0;

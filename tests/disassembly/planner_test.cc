@@ -389,6 +389,37 @@ TEST(DisassemblyTest, RemovalsNeverGoBelowTheTable) {
   }
 }
 
+// A pin in a 0.2-wide annulus of a 20-deep bore (sliding the whole way along the wall) leaves
+// along its axis, and the sweep stops where the pin's box is first `clearance` clear of the
+// cup's: exactly at 20 + clearance up, not a step beyond.
+TEST(DisassemblyTest, ASweepSlidesAlongTheWallAndStopsWhereThePartIsFirstClear) {
+  const Assembly assembly =
+      testing::MakeWorldAssembly({{"cup", Cup(-10, 10)}, {"pin", Peg(-10, 10)}});
+  const RemovalOptions options{.use_physics = false, .table = false};
+  const PhysicsRemovalOracle oracle(assembly, options);
+  const std::size_t pin = *assembly.FindPart("pin"), cup = *assembly.FindPart("cup");
+  const Removal up = oracle.TryRemove(pin, Bit(cup));
+  ASSERT_TRUE(up.feasible);
+  EXPECT_EQ(up.method, RemovalMethod::kTranslation);
+  ASSERT_EQ(up.path_W.size(), 2u);
+  const Eigen::Vector3d travel = up.path_W.back().translation() - up.path_W.front().translation();
+  const double clearance = options.clearance_relative * assembly.Diagonal();
+  EXPECT_NEAR(travel.z(), 20 + clearance, 1e-6);
+  EXPECT_NEAR(travel.head<2>().norm(), 0, 1e-9);
+  // Under a cap, every sweep is blocked: up by the cap, the rest by the cup.
+  const Assembly capped = testing::MakeWorldAssembly({{"cup", Cup(-10, 10)},
+                                                      {"pin", Peg(-10, 10)},
+                                                      {"cap", Box({-20, -20, 10}, {20, 20, 15})}});
+  const PhysicsRemovalOracle capped_oracle(capped, options);
+  RemovalRequest request;
+  request.part = *capped.FindPart("pin");
+  request.others = Bit(*capped.FindPart("cup")) | Bit(*capped.FindPart("cap"));
+  request.effort = RemovalEffort::kTranslation;
+  const Removal blocked = capped_oracle.TryRemove(request);
+  EXPECT_FALSE(blocked.feasible);
+  EXPECT_EQ(blocked.blockers, request.others);
+}
+
 TEST(DisassemblyTest, SameAnswerForAnyThreadCountAndRepeatedRuns) {
   const Assembly assembly = testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
                                           {"pin", Peg(-10, 10)},

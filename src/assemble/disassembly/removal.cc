@@ -98,149 +98,178 @@ struct PhysicsRemovalOracle::Model {
   mutable physics::ContactSampleCache sample_cache;  // the pushes' contact samples, per part
 
   // Penetration of `moving` into `fixed` (and back) tolerated during a motion, on top of what
-  // each sample already had at the start (see Baseline).
+  // each sample already had at the start (see SampleMarch).
   double Allowed(std::size_t moving, std::size_t fixed) const {
     return std::max(parts[moving].tolerance, parts[fixed].tolerance);
   }
 
-  // Overlap present at the start pose is forgiven per sample: each contact sample may stay as
-  // deep as it started, and that allowance only shrinks as it moves out (it never grows back).
-  // A sample that starts beyond the field's interior band cannot be measured and is not tracked
-  // until it reads inside the band. This is what lets the Factory nut, whose thread crests sit
-  // 0.74 mm inside the bolt as modelled, be tested at all without letting it slide through the
-  // threads: every other sample, and every crest once it moves, is held to the tolerance.
-  struct Baseline {
-    bool initialized = false;
-    // [static index in `others` order][sample]: moving samples in the static field, then the
-    // static's samples in the moving field.
-    std::vector<std::vector<double>> moving_allowance, static_allowance;
-  };
-
-  struct Probe {
-    double excess = -std::numeric_limits<double>::infinity();  // > 0: blocked
-    std::size_t worst = 0;
-    double min_distance = std::numeric_limits<double>::infinity();
-  };
-
-  Probe ProbePose(std::size_t moving, const Eigen::Isometry3d& X_WM, PartSet others,
-                  Baseline* baseline) const {
-    Probe probe;
-    const PartData& m = parts[moving];
-    const PartGeometry& mg = assembly->geometry(moving);
-    const Eigen::AlignedBox3d box_W = TransformedBox(m.bounds_P, X_WM);
-    const std::vector<std::size_t> statics = Members(others);
-    if (!baseline->initialized) {
-      baseline->moving_allowance.assign(statics.size(), {});
-      baseline->static_allowance.assign(statics.size(), {});
-    }
-    std::optional<SignedDistanceField::Query> moving_query;
-    // Depth of one sample beyond its allowance; updates the allowance.
-    auto excess_of = [&](double phi, double band, std::vector<double>& allowance, std::size_t i) {
-      const bool saturated = phi <= -0.98 * band;
-      if (!baseline->initialized) {
-        allowance[i] = saturated ? std::numeric_limits<double>::infinity() : std::max(0.0, -phi);
-        return -std::numeric_limits<double>::infinity();
-      }
-      if (saturated) {
-        // Deeper than the field measures: blocked unless it started (and stayed) that deep.
-        return std::isinf(allowance[i]) ? -std::numeric_limits<double>::infinity()
-                                        : std::numeric_limits<double>::infinity();
-      }
-      allowance[i] = std::min(allowance[i], std::max(0.0, -phi));
-      return -phi - allowance[i];
-    };
-    for (std::size_t k = 0; k < statics.size(); ++k) {
-      const std::size_t s = statics[k];
-      const PartData& sd = parts[s];
-      const SignedDistanceField& static_sdf = assembly->geometry(s).sdf();
-      std::vector<double>& moving_allowance = baseline->moving_allowance[k];
-      std::vector<double>& static_allowance = baseline->static_allowance[k];
-      if (!baseline->initialized) {
-        moving_allowance.assign(m.samples.size(), 0.0);
-        static_allowance.assign(sd.samples.size(), 0.0);
-      }
-      const double band = std::max(static_sdf.exterior_band(), mg.sdf().exterior_band());
-      if (baseline->initialized && Separated(box_W, sd.bounds_W, band)) continue;
-      const Eigen::Isometry3d& X_WS = assembly->part(s).X_WP;
-      const Eigen::Isometry3d X_SM = X_WS.inverse() * X_WM;
-      const SignedDistanceField::Query static_query(static_sdf);
-      double deepest = -std::numeric_limits<double>::infinity();
-      for (std::size_t i = 0; i < m.samples.size(); ++i) {
-        const Eigen::Vector3d q = X_SM * m.samples[i];
-        if (sd.bounds_P.exteriorDistance(q) > band) {
-          moving_allowance[i] = std::min(moving_allowance[i], 0.0);
-          continue;
-        }
-        const double phi = static_query.Distance(q);
-        probe.min_distance = std::min(probe.min_distance, phi);
-        deepest =
-            std::max(deepest, excess_of(phi, static_sdf.interior_band(), moving_allowance, i));
-      }
-      // The reverse: the static part's samples near the moving part, in its field.
-      if (!moving_query) moving_query.emplace(mg.sdf());
-      const Eigen::Isometry3d X_MS = X_SM.inverse();
-      for (std::size_t i = 0; i < sd.samples.size(); ++i) {
-        const Eigen::Vector3d q = X_MS * sd.samples[i];
-        if (m.bounds_P.exteriorDistance(q) > band) {
-          static_allowance[i] = std::min(static_allowance[i], 0.0);
-          continue;
-        }
-        const double phi = moving_query->Distance(q);
-        probe.min_distance = std::min(probe.min_distance, phi);
-        deepest = std::max(deepest, excess_of(phi, mg.sdf().interior_band(), static_allowance, i));
-      }
-      if (deepest - Allowed(moving, s) > probe.excess) {
-        probe.excess = deepest - Allowed(moving, s);
-        probe.worst = s;
+  // The first travel t >= 0 along d at which the moving part's box is `clearance` clear of every
+  // static box (a translated box is the box translated): the earliest among t = 0 and the travels
+  // at which the box leaves a static box's slab along one axis, checked in order.
+  double TravelToClear(std::size_t moving, const std::vector<std::size_t>& statics,
+                       const Eigen::Vector3d& d) const {
+    const Eigen::AlignedBox3d& a = parts[moving].bounds_W;
+    std::vector<double> candidates = {0.0};
+    for (const std::size_t s : statics) {
+      const Eigen::AlignedBox3d& b = parts[s].bounds_W;
+      for (int k = 0; k < 3; ++k) {
+        if (d[k] > 1e-12) candidates.push_back((b.max()[k] + clearance - a.min()[k]) / d[k]);
+        if (d[k] < -1e-12) candidates.push_back((b.min()[k] - clearance - a.max()[k]) / d[k]);
       }
     }
-    baseline->initialized = true;
-    return probe;
+    std::sort(candidates.begin(), candidates.end());
+    const double nudge = 1e-9 * diagonal;  // past the slab's face, against rounding
+    for (const double t : candidates) {
+      if (t < 0) continue;
+      const double at = t == 0 ? 0.0 : t + nudge;
+      Eigen::AlignedBox3d box = a;
+      box.translate(at * d);
+      if (std::all_of(statics.begin(), statics.end(), [&](std::size_t s) {
+            return Separated(box, parts[s].bounds_W, clearance);
+          })) {
+        return at;
+      }
+    }
+    return std::numeric_limits<double>::infinity();
   }
 
-  bool Clear(std::size_t moving, const Eigen::Isometry3d& X_WM, PartSet others) const {
-    const Eigen::AlignedBox3d box_W = TransformedBox(parts[moving].bounds_P, X_WM);
-    for (std::size_t s : Members(others)) {
-      if (!Separated(box_W, parts[s].bounds_W, clearance)) return false;
+  // One sample on a straight line through one field: q(t) = q0 + t·dq in the field's frame, for
+  // t in [0, end]. Returns the first t at which it is deeper than its allowance plus `allowed`
+  // (infinity if never). The allowance is the overlap present at the start, forgiven per sample;
+  // it only shrinks as the sample moves out (it never grows back). A sample that starts beyond
+  // the field's interior band cannot be measured and is not tracked until it reads inside the
+  // band. This is what lets the Factory nut, whose thread crests sit 0.74 mm inside the bolt as
+  // modelled, be tested at all without letting it slide through the threads: every other
+  // sample, and every crest once it moves, is held to the tolerance.
+  //
+  // Conservative advancement along the sample's own line: a sample at distance φ can move φ
+  // without entering (the field is 1-Lipschitz), one beyond the field's band can move its
+  // distance to the field's box, and one touching moves by `min_step` and is checked again, so
+  // sliding along a face is allowed within the tolerance. Each sample marches alone, so the
+  // few in contact take the small steps and the rest a handful of long ones (a sweep used to
+  // step every sample by the smallest distance of all).
+  static double SampleMarch(const SignedDistanceField::Query& query,
+                            const SignedDistanceField& field, const Eigen::AlignedBox3d& box,
+                            double band, const Eigen::Vector3d& q0, const Eigen::Vector3d& dq,
+                            double end, double min_step, double allowed) {
+    double allowance = 0;
+    bool tracked = true;
+    bool first = true;
+    for (double t = 0;;) {
+      const Eigen::Vector3d q = q0 + t * dq;
+      const double outside = box.exteriorDistance(q);
+      double step;
+      if (outside > band) {
+        allowance = 0;
+        tracked = true;
+        step = outside;
+      } else {
+        const double phi = query.Distance(q);
+        const bool saturated = phi <= -0.98 * field.interior_band();
+        if (first) {
+          tracked = !saturated;
+          allowance = saturated ? 0.0 : std::max(0.0, -phi);
+        } else if (saturated) {
+          // Deeper than the field measures: blocked unless it started (and stayed) that deep.
+          if (tracked) return t;
+        } else {
+          if (!tracked) allowance = std::max(0.0, -phi);  // back inside the band: from here on
+          tracked = true;
+          allowance = std::min(allowance, std::max(0.0, -phi));
+          if (-phi - allowance - allowed > 0) return t;
+        }
+        step = std::max(min_step, phi);
+      }
+      first = false;
+      if (t >= end) return std::numeric_limits<double>::infinity();
+      t = std::min(end, t + std::max(step, min_step));
     }
-    return true;
   }
 
-  // Straight-line sweep along `d` until clear; conservative advancement on the SDF distances.
+  // Straight-line sweep along `d` until the part's box is clear of every other.
   Removal Sweep(std::size_t moving, PartSet others, const Eigen::Vector3d& d) const {
     Removal removal;
     removal.method = RemovalMethod::kTranslation;
     removal.direction_W = d;
     removal.translation_sweeps = 1;
     const Eigen::Isometry3d X_start = assembly->part(moving).X_WP;
-    Eigen::Isometry3d X = X_start;
+    const std::vector<std::size_t> statics = Members(others);
+    const double to_clear = TravelToClear(moving, statics, d);
+    double end = std::min(to_clear, 3 * diagonal);
+    // The table: the hull's lowest point moves linearly with the travel.
+    double table_at = std::numeric_limits<double>::infinity();
+    if (has_table) {
+      double lowest = std::numeric_limits<double>::infinity();
+      for (const Eigen::Vector3d& v : parts[moving].hull) {
+        lowest = std::min(lowest, up.dot(X_start * v));
+      }
+      const double floor = table_height - parts[moving].tolerance;
+      if (lowest < floor) {
+        table_at = 0;
+      } else if (up.dot(d) < 0) {
+        table_at = (lowest - floor) / -up.dot(d);
+      }
+    }
+    if (table_at <= end) end = table_at;
     // Between two checks no sample moves more than half the allowed penetration.
     const double min_step = 0.5 * parts[moving].tolerance;
-    const double max_travel = 3 * diagonal;
-    double travelled = 0;
-    Baseline baseline;
-    ProbePose(moving, X, others, &baseline);
-    while (travelled <= max_travel) {
-      if (BelowTable(moving, X)) return removal;  // blocked in every state (no blocker part)
-      const Probe probe = ProbePose(moving, X, others, &baseline);
-      if (probe.excess > 0) {
-        removal.blockers |= Bit(probe.worst);
-        return removal;
+    const PartData& m = parts[moving];
+    const PartGeometry& mg = assembly->geometry(moving);
+    const SignedDistanceField& moving_sdf = mg.sdf();
+    std::optional<SignedDistanceField::Query> moving_query;
+    double blocked_at = std::numeric_limits<double>::infinity();
+    std::size_t blocker = 0;
+    for (const std::size_t s : statics) {
+      const PartData& sd = parts[s];
+      const SignedDistanceField& static_sdf = assembly->geometry(s).sdf();
+      const double band = std::max(static_sdf.exterior_band(), moving_sdf.exterior_band());
+      const double allowed = Allowed(moving, s);
+      const double horizon = std::min(end, blocked_at);
+      // Boxes apart by more than the band over the whole travel: nothing to check.
+      Eigen::AlignedBox3d swept = m.bounds_W;
+      swept.extend(Eigen::AlignedBox3d(m.bounds_W).translate(horizon * d));
+      if (Separated(swept, sd.bounds_W, band)) continue;
+      const Eigen::Isometry3d& X_WS = assembly->part(s).X_WP;
+      const Eigen::Isometry3d X_SM = X_WS.inverse() * X_start;
+      // The moving part's samples in the static field, moving along d ...
+      const SignedDistanceField::Query static_query(static_sdf);
+      const Eigen::Vector3d d_S = X_WS.linear().transpose() * d;
+      for (const Eigen::Vector3d& p : m.samples) {
+        const double t = SampleMarch(static_query, static_sdf, sd.bounds_P, band, X_SM * p, d_S,
+                                     std::min(end, blocked_at), min_step, allowed);
+        if (t < blocked_at) {
+          blocked_at = t;
+          blocker = s;
+        }
       }
-      if (Clear(moving, X, others)) {
-        removal.feasible = true;
-        removal.path_W = {X_start, X};
-        return removal;
+      // ... and the static part's samples in the moving field, moving along -d.
+      if (!moving_query) moving_query.emplace(moving_sdf);
+      const Eigen::Isometry3d X_MS = X_SM.inverse();
+      const Eigen::Vector3d d_M = -(X_start.linear().transpose() * d);
+      for (const Eigen::Vector3d& p : sd.samples) {
+        const double t = SampleMarch(*moving_query, moving_sdf, m.bounds_P, band, X_MS * p, d_M,
+                                     std::min(end, blocked_at), min_step, allowed);
+        if (t < blocked_at) {
+          blocked_at = t;
+          blocker = s;
+        }
       }
-      // A sample at distance φ can move φ without entering; touching contacts advance by the
-      // minimum step and are re-checked, so sliding along a face is allowed within tolerance.
-      double step =
-          std::isfinite(probe.min_distance) ? std::max(min_step, probe.min_distance) : clearance;
-      step = std::min(step, 0.05 * diagonal);
-      X.translation() += step * d;
-      travelled += step;
     }
-    removal.blockers = others;  // never clear within the travel: blamed on everything present
+    if (table_at <= blocked_at && table_at <= std::min(to_clear, 3 * diagonal)) {
+      return removal;  // blocked by the table in every state (no blocker part)
+    }
+    if (std::isfinite(blocked_at)) {
+      removal.blockers |= Bit(blocker);
+      return removal;
+    }
+    if (!(to_clear <= 3 * diagonal)) {
+      removal.blockers = others;  // never clear within the travel: blamed on everything present
+      return removal;
+    }
+    removal.feasible = true;
+    Eigen::Isometry3d X_end = X_start;
+    X_end.translation() += to_clear * d;
+    removal.path_W = {X_start, X_end};
     return removal;
   }
 };

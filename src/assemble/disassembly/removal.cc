@@ -152,10 +152,26 @@ struct PhysicsRemovalOracle::Model {
                             const SignedDistanceField& field, const Eigen::AlignedBox3d& box,
                             double band, const Eigen::Vector3d& q0, const Eigen::Vector3d& dq,
                             double end, double min_step, double allowed) {
+    // The stretch of the line within the band around the field's box (a slab test): beyond it the
+    // sample is farther than the band from the part and cannot block, so it starts there and stops
+    // where it leaves (a line leaves a box once).
+    double t_in = 0, t_out = end;
+    for (int k = 0; k < 3; ++k) {
+      const double lo = box.min()[k] - band, hi = box.max()[k] + band;
+      if (dq[k] == 0) {
+        if (q0[k] < lo || q0[k] > hi) return std::numeric_limits<double>::infinity();
+        continue;
+      }
+      double t1 = (lo - q0[k]) / dq[k], t2 = (hi - q0[k]) / dq[k];
+      if (t1 > t2) std::swap(t1, t2);
+      t_in = std::max(t_in, t1);
+      t_out = std::min(t_out, t2);
+    }
+    if (!(t_in <= t_out)) return std::numeric_limits<double>::infinity();
     double allowance = 0;
     bool tracked = true;
-    bool first = true;
-    for (double t = 0;;) {
+    bool first = t_in == 0;  // starting inside the band: its allowance is measured there
+    for (double t = t_in;;) {
       const Eigen::Vector3d q = q0 + t * dq;
       const double outside = box.exteriorDistance(q);
       double step;
@@ -181,8 +197,8 @@ struct PhysicsRemovalOracle::Model {
         step = std::max(min_step, phi);
       }
       first = false;
-      if (t >= end) return std::numeric_limits<double>::infinity();
-      t = std::min(end, t + std::max(step, min_step));
+      if (t >= t_out) return std::numeric_limits<double>::infinity();
+      t = std::min(t_out, t + std::max(step, min_step));
     }
   }
 

@@ -79,15 +79,44 @@ bool HitsPart(const std::vector<Solid>& tool, const geometry::PartGeometry& part
   });
 }
 
+// A solid's bounding box in the part frame, as a centre and three half-axes (the box's edges,
+// halved, turned into the part frame): at a pose X_WP its lowest point along `up` and its world
+// box follow from these in a few products, with no pass over the corners.
+struct SolidBox {
+  Eigen::Vector3d centre_P;
+  Eigen::Matrix3d half_axes_P;  // columns
+};
+
+std::vector<SolidBox> BoxesOf(const std::vector<Solid>& tool) {
+  std::vector<SolidBox> boxes;
+  boxes.reserve(tool.size());
+  for (const Solid& solid : tool) {
+    const Eigen::AlignedBox3d b = solid.shape->Bounds();
+    boxes.push_back({solid.X_PS * b.center(),
+                     solid.X_PS.linear() * (0.5 * b.sizes()).asDiagonal().toDenseMatrix()});
+  }
+  return boxes;
+}
+
 // A tool below the table at any pose of the motion: exact for convex solids against a
-// half-space (some vertex is below).
+// half-space (some vertex is below). The lowest point of a solid's box bounds its lowest vertex
+// from below, so the vertices are transformed only where that bound is under the table (for the
+// box-shaped fingers, palms and pushers the box is the solid).
 bool HitsTable(const std::vector<Solid>& tool, const MotionContext& motion) {
   if (!motion.table_height) return false;
+  const double table = *motion.table_height;
+  const std::vector<SolidBox> boxes = BoxesOf(tool);
   for (const Eigen::Isometry3d& X_WP : motion.poses) {
-    for (const Solid& solid : tool) {
-      const Eigen::Isometry3d X_WS = X_WP * solid.X_PS;
-      for (const Eigen::Vector3d& v : solid.shape->vertices) {
-        if (motion.up.dot(X_WS * v) < *motion.table_height) return true;
+    const Eigen::Vector3d up_P = X_WP.linear().transpose() * motion.up;
+    const double base = motion.up.dot(X_WP.translation());
+    for (std::size_t k = 0; k < tool.size(); ++k) {
+      const double centre = base + up_P.dot(boxes[k].centre_P);
+      const double reach = (boxes[k].half_axes_P.transpose() * up_P).cwiseAbs().sum();
+      // Rounding margin: the bound only skips the exact test where it is clearly above.
+      if (centre - reach > table + 1e-12 * (std::abs(centre) + reach + std::abs(table))) continue;
+      const Eigen::Isometry3d X_WS = X_WP * tool[k].X_PS;
+      for (const Eigen::Vector3d& v : tool[k].shape->vertices) {
+        if (motion.up.dot(X_WS * v) < table) return true;
       }
     }
   }
@@ -101,10 +130,24 @@ bool HitsTable(const std::vector<Solid>& tool, const MotionContext& motion) {
 bool HitsObstacle(const std::vector<Solid>& tool, const MotionContext& motion, std::size_t begin,
                   std::size_t end) {
   const geometry::CollisionRequest request = NoContacts();
+  const std::vector<SolidBox> boxes = BoxesOf(tool);
   for (std::size_t k = begin; k < end; ++k) {
-    for (const Solid& solid : tool) {
-      const Eigen::Isometry3d X_WS = motion.poses[k] * solid.X_PS;
-      const Eigen::AlignedBox3d box_W = TransformedBox(solid.shape->Bounds(), X_WS);
+    const Eigen::Isometry3d& X_WP = motion.poses[k];
+    for (std::size_t s = 0; s < tool.size(); ++s) {
+      const Solid& solid = tool[s];
+      // The world box of the solid's box (a hair wider, against rounding: it only filters).
+      const Eigen::Vector3d centre_W = X_WP * boxes[s].centre_P;
+      const Eigen::Vector3d half_W =
+          (X_WP.linear() * boxes[s].half_axes_P).cwiseAbs().rowwise().sum();
+      const Eigen::Vector3d margin = Eigen::Vector3d::Constant(
+          1e-12 * (centre_W.cwiseAbs().maxCoeff() + half_W.maxCoeff()));
+      const Eigen::AlignedBox3d box_W(centre_W - half_W - margin, centre_W + half_W + margin);
+      bool near = false;
+      for (std::size_t j = 0; j < motion.obstacles.size() && !near; ++j) {
+        near = box_W.intersects(motion.obstacle_boxes_W[j]);
+      }
+      if (!near) continue;
+      const Eigen::Isometry3d X_WS = X_WP * solid.X_PS;
       for (std::size_t j = 0; j < motion.obstacles.size(); ++j) {
         if (!box_W.intersects(motion.obstacle_boxes_W[j])) continue;
         const Obstacle& obstacle = motion.obstacles[j];

@@ -49,10 +49,10 @@ class SignedDistanceField {
                                                           std::vector<std::string>* warnings);
   /// The field of a moved copy of `field`'s mesh, sharing its grid (nothing is built): `X_CF`
   /// carries the field's frame F onto the copy's frame C (a copy vertex is `X_CF` times the
-  /// original's). Lookups map their point into F and the gradient back into C. Distances are
-  /// invariant under a rigid motion, so this is the copy's field, sampled on the original's voxel
-  /// lattice (a rotated copy's own build would pick other voxels and, from its rotated bounding
-  /// box, another voxel size). Bands, flags and memory are the original's.
+  /// original's; a rotation or a reflection). Lookups map their point into F and the gradient
+  /// back into C. Distances do not change under an isometry, so this is the copy's field, on the
+  /// original's voxel lattice (a rotated copy's own build would pick other voxels and, from its
+  /// rotated bounding box, another voxel size). Bands, flags and memory are the original's.
   static std::shared_ptr<const SignedDistanceField> Moved(
       std::shared_ptr<const SignedDistanceField> field, const Eigen::Isometry3d& X_CF);
   ~SignedDistanceField();

@@ -40,14 +40,6 @@ constexpr std::uint8_t kOverlaps = 2;
 // Why a tool (gripper or pusher) rigidly attached to the part fails along a motion.
 enum class Verdict : std::uint8_t { kFeasible, kHitsPart, kHitsTable, kHitsStart, kHitsMotion };
 
-Eigen::AlignedBox3d TransformedBox(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& X) {
-  Eigen::AlignedBox3d world;
-  for (int corner = 0; corner < 8; ++corner) {
-    world.extend(X * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(corner)));
-  }
-  return world;
-}
-
 // The motion-dependent part of a query, prepared once per Plan.
 struct MotionContext {
   std::vector<Eigen::Isometry3d> poses;  // densified, X_WP
@@ -79,39 +71,27 @@ bool HitsPart(const std::vector<Solid>& tool, const geometry::PartGeometry& part
   });
 }
 
-// A solid's bounding box in the part frame, as a centre and three half-axes (the box's edges,
-// halved, turned into the part frame): at a pose X_WP its lowest point along `up` and its world
-// box follow from these in a few products, with no pass over the corners.
-struct SolidBox {
-  Eigen::Vector3d centre_P;
-  Eigen::Matrix3d half_axes_P;  // columns
-};
-
-std::vector<SolidBox> BoxesOf(const std::vector<Solid>& tool) {
-  std::vector<SolidBox> boxes;
-  boxes.reserve(tool.size());
-  for (const Solid& solid : tool) {
-    const Eigen::AlignedBox3d b = solid.shape->Bounds();
-    boxes.push_back({solid.X_PS * b.center(),
-                     solid.X_PS.linear() * (0.5 * b.sizes()).asDiagonal().toDenseMatrix()});
-  }
-  return boxes;
-}
-
 // A tool below the table at any pose of the motion: exact for convex solids against a
-// half-space (some vertex is below). The lowest point of a solid's box bounds its lowest vertex
-// from below, so the vertices are transformed only where that bound is under the table (for the
-// box-shaped fingers, palms and pushers the box is the solid).
+// half-space (some vertex is below). The lowest point of a solid's bounding box bounds its lowest
+// vertex from below, so the vertices are transformed only where that bound is under the table
+// (for the box-shaped fingers, palms and pushers the box is the solid). The box is kept in the
+// part frame as a centre and three half-axes, so that bound costs a few products per pose.
 bool HitsTable(const std::vector<Solid>& tool, const MotionContext& motion) {
   if (!motion.table_height) return false;
   const double table = *motion.table_height;
-  const std::vector<SolidBox> boxes = BoxesOf(tool);
+  std::vector<Eigen::Vector3d> centres_P;
+  std::vector<Eigen::Matrix3d> half_axes_P;  // columns: the box's edges, halved, in the part frame
+  for (const Solid& solid : tool) {
+    const Eigen::AlignedBox3d b = solid.shape->Bounds();
+    centres_P.push_back(solid.X_PS * b.center());
+    half_axes_P.push_back(solid.X_PS.linear() * (0.5 * b.sizes()).asDiagonal());
+  }
   for (const Eigen::Isometry3d& X_WP : motion.poses) {
     const Eigen::Vector3d up_P = X_WP.linear().transpose() * motion.up;
     const double base = motion.up.dot(X_WP.translation());
     for (std::size_t k = 0; k < tool.size(); ++k) {
-      const double centre = base + up_P.dot(boxes[k].centre_P);
-      const double reach = (boxes[k].half_axes_P.transpose() * up_P).cwiseAbs().sum();
+      const double centre = base + up_P.dot(centres_P[k]);
+      const double reach = (half_axes_P[k].transpose() * up_P).cwiseAbs().sum();
       // Rounding margin: the bound only skips the exact test where it is clearly above.
       if (centre - reach > table + 1e-12 * (std::abs(centre) + reach + std::abs(table))) continue;
       const Eigen::Isometry3d X_WS = X_WP * tool[k].X_PS;
@@ -130,28 +110,17 @@ bool HitsTable(const std::vector<Solid>& tool, const MotionContext& motion) {
 bool HitsObstacle(const std::vector<Solid>& tool, const MotionContext& motion, std::size_t begin,
                   std::size_t end) {
   const geometry::CollisionRequest request = NoContacts();
-  const std::vector<SolidBox> boxes = BoxesOf(tool);
+  std::vector<Eigen::AlignedBox3d> bounds_S;  // once per call, not per pose
+  for (const Solid& solid : tool) bounds_S.push_back(solid.shape->Bounds());
   for (std::size_t k = begin; k < end; ++k) {
-    const Eigen::Isometry3d& X_WP = motion.poses[k];
     for (std::size_t s = 0; s < tool.size(); ++s) {
-      const Solid& solid = tool[s];
-      // The world box of the solid's box (a hair wider, against rounding: it only filters).
-      const Eigen::Vector3d centre_W = X_WP * boxes[s].centre_P;
-      const Eigen::Vector3d half_W =
-          (X_WP.linear() * boxes[s].half_axes_P).cwiseAbs().rowwise().sum();
-      const Eigen::Vector3d margin = Eigen::Vector3d::Constant(
-          1e-12 * (centre_W.cwiseAbs().maxCoeff() + half_W.maxCoeff()));
-      const Eigen::AlignedBox3d box_W(centre_W - half_W - margin, centre_W + half_W + margin);
-      bool near = false;
-      for (std::size_t j = 0; j < motion.obstacles.size() && !near; ++j) {
-        near = box_W.intersects(motion.obstacle_boxes_W[j]);
-      }
-      if (!near) continue;
-      const Eigen::Isometry3d X_WS = X_WP * solid.X_PS;
+      const Eigen::Isometry3d X_WS = motion.poses[k] * tool[s].X_PS;
+      const Eigen::AlignedBox3d box_W = geometry::TransformedBox(bounds_S[s], X_WS);
       for (std::size_t j = 0; j < motion.obstacles.size(); ++j) {
         if (!box_W.intersects(motion.obstacle_boxes_W[j])) continue;
         const Obstacle& obstacle = motion.obstacles[j];
-        if (geometry::Collide(*solid.mesh, X_WS, *obstacle.mesh, obstacle.X_WO, request).collides)
+        if (geometry::Collide(*tool[s].mesh, X_WS, *obstacle.mesh, obstacle.X_WO, request)
+                .collides)
           return true;
       }
     }
@@ -469,7 +438,7 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   MotionContext motion;
   motion.obstacles = query.obstacles;
   for (const Obstacle& o : query.obstacles) {
-    motion.obstacle_boxes_W.push_back(TransformedBox(o.mesh->mesh().Bounds(), o.X_WO));
+    motion.obstacle_boxes_W.push_back(geometry::TransformedBox(o.mesh->mesh().Bounds(), o.X_WO));
   }
   motion.table_height = query.table_height;
   motion.up = query.up.normalized();

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 // Boost.Geometry's 2-D convex hull, for FerrariCannyUpperBound's projections.
@@ -16,7 +17,6 @@
 #include <boost/geometry/geometries/point_xy.hpp>
 #include <boost/geometry/geometries/ring.hpp>
 #include <boost/geometry/strategies/strategies.hpp>
-#include <utility>
 
 extern "C" {
 #include <libqhull_r/qhull_ra.h>

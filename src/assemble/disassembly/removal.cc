@@ -38,14 +38,6 @@ const char* ToString(RemovalMethod method) {
 
 namespace {
 
-Eigen::AlignedBox3d TransformedBox(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& X) {
-  Eigen::AlignedBox3d result;
-  for (int c = 0; c < 8; ++c) {
-    result.extend(X * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(c)));
-  }
-  return result;
-}
-
 // True when the boxes are at least `gap` apart along some axis.
 bool Separated(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b, double gap) {
   for (int k = 0; k < 3; ++k) {
@@ -359,7 +351,7 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
       pd.samples.push_back(v);
     }
     pd.bounds_P = part.mesh.Bounds();
-    pd.bounds_W = TransformedBox(pd.bounds_P, part.X_WP);
+    pd.bounds_W = geometry::TransformedBox(pd.bounds_P, part.X_WP);
     pd.tolerance = std::max(m.tolerance, 0.5 * g.sdf().voxel_size());
     pd.hull = geometry::ConvexHull(part.mesh.vertices).vertices;
     if (pd.hull.empty()) pd.hull = part.mesh.vertices;

@@ -45,4 +45,11 @@ void TriangleMesh::Append(const TriangleMesh& other) {
   for (const Eigen::Vector3i& f : other.faces) faces.push_back(f.array() + offset);
 }
 
+Eigen::AlignedBox3d TransformedBox(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& X) {
+  if (box.isEmpty()) return box;
+  const Eigen::Vector3d centre = X * box.center();
+  const Eigen::Vector3d half = X.linear().cwiseAbs() * (0.5 * box.sizes());
+  return Eigen::AlignedBox3d(centre - half, centre + half);
+}
+
 }  // namespace assemble::geometry

@@ -31,4 +31,8 @@ struct TriangleMesh {
   void Append(const TriangleMesh& other);
 };
 
+/// The axis-aligned bounds of `box` moved by `X`: its centre moved and its half-extents through
+/// |R| (the bounds of its eight moved corners, without moving them). Empty stays empty.
+Eigen::AlignedBox3d TransformedBox(const Eigen::AlignedBox3d& box, const Eigen::Isometry3d& X);
+
 }  // namespace assemble::geometry

@@ -78,14 +78,6 @@ double BoxGap(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
   return gap.maxCoeff();
 }
 
-Eigen::AlignedBox3d TransformedBox(const Eigen::AlignedBox3d& box, const Isometry3d& X) {
-  Eigen::AlignedBox3d out;
-  for (int corner = 0; corner < 8; ++corner) {
-    out.extend(X * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(corner)));
-  }
-  return out;
-}
-
 // Largest displacement of a point within `radius` of the centre of mass when the centre moves by
 // `dc` and the rotation changes by `dR`.
 double DisplacementBound(const Vector3d& dc, const Matrix3d& dR, double radius) {
@@ -654,7 +646,7 @@ class RemovalTest {
   }
 
   bool Removed(const Isometry3d& X_WM) {
-    const Eigen::AlignedBox3d box = TransformedBox(model_.box_M(), X_WM);
+    const Eigen::AlignedBox3d box = geometry::TransformedBox(model_.box_M(), X_WM);
     for (const StaticState& s : model_.statics()) {
       if (!(BoxGap(box, s.box_W) >= clearance_)) return false;
     }
@@ -911,7 +903,7 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
   if (options.max_travel > 0) {
     opt.max_travel = options.max_travel;
   } else {
-    Eigen::AlignedBox3d all = TransformedBox(model.box_M(), X_WM_start);
+    Eigen::AlignedBox3d all = geometry::TransformedBox(model.box_M(), X_WM_start);
     for (const StaticState& s : model.statics()) all.extend(s.box_W);
     opt.max_travel = 2 * all.diagonal().norm();
   }

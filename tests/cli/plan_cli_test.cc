@@ -174,7 +174,8 @@ INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
                          // benchmark bench_plan and the issue notes).
                          ::testing::Values("factory/round_peg_16mm_loose", "industreal/gears_4part",
                                            "fabrica/plumbers_block", "ikea_furniture/box_ivar_0666",
-                                           "ikea_furniture/chair_agne_0010"),
+                                           "ikea_furniture/chair_agne_0010",
+                                           "ikea_furniture/table_liden_0921"),
                          FolderTestName);
 
 // Shared assemblies whose plans are still incomplete (steps without a contact): `plan` exits 1,

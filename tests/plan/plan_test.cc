@@ -57,6 +57,44 @@ TEST(PhysicsSequencerTest, ItsContactCheckUsesASharedPlannerOnlyWithTheSameOptio
   EXPECT_EQ(sequencer.shared_contact_planner(), nullptr);
 }
 
+TEST(RunPipelineTest, ARestingPlacementIsCheckedForAGraspAwayFromTheAssemblySite) {
+  // A 1.5 mm tile on a 1 mm plate. Its grasps (by two opposite sides) hold it so low that,
+  // checked where the tile is assembled but lowered onto the table, every finger would cross the
+  // plate; on the table where the layout puts it, away from the site, they are clear. The
+  // resting level's graspability test once checked the pick there, and rested the tile on a
+  // placement it said left no grasp.
+  std::vector<geometry::Part> parts(2);
+  parts[0].id = "plate";
+  parts[0].mesh = geometry::MakeBox({24, 24, 1});
+  parts[0].X_WP = testing::At(0, 0, 0.5);
+  parts[1].id = "tile";
+  parts[1].mesh = geometry::MakeBox({16, 16, 1.5});
+  parts[1].X_WP = testing::At(0, 0, 1.75);
+  const geometry::Assembly assembly("tile", std::move(parts), geometry::Units::kMillimeter,
+                                    {0, 0, 1});
+  // The plate first, then the tile, lifted straight up (the physics sequencer, which ignores
+  // gravity, may as well slide the plate in under a tile put in place first).
+  class PlateThenTile : public Sequencer {
+   public:
+    SequenceResult Sequence(const geometry::Assembly& a) override {
+      SequenceResult out;
+      out.solved = true;
+      out.order = {0, 1};
+      out.removal_paths = {{}, {a.part(1).X_WP, testing::At(0, 0, 20)}};
+      return out;
+    }
+  } sequencer;
+  const PipelineResult result = RunPipeline(assembly, sequencer, PipelineOptions{});
+  ASSERT_EQ(result.plan.sequence, (std::vector<std::size_t>{0, 1}));
+  for (const std::string& warning : result.resting_warnings) {
+    EXPECT_NE(warning.rfind("part tile:", 0), 0u) << warning;
+  }
+  // Flat, its most stable placement (not on an edge, which it would need with that mistake).
+  EXPECT_NEAR(std::abs(result.plan.X_WP_rest[1].linear()(2, 2)), 1.0, 1e-9);
+  EXPECT_EQ(result.steps[1].contact_status, contact::ContactStatus::kGrasp)
+      << result.steps[1].contact_reason;
+}
+
 TEST(PlanTest, WritesPlanJsonAndMeshesThatReadBack) {
   const auto f = testing::MakeFixture();
   const assemble::testing::TempDir dir;

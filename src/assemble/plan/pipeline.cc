@@ -1,6 +1,7 @@
 #include "assemble/plan/pipeline.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <tbb/parallel_for.h>
 
@@ -141,15 +142,36 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     query.up = table.up_W;
     return query;
   };
-  resting_options.graspable = [&](std::size_t part, const Eigen::Matrix3d& R_WP) {
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = R_WP;
+  // The graspability test places the part on the table beside the assembled blueprint: the
+  // layout puts every resting part beyond the site's clearance ring, so the parts assembled
+  // before it are no obstacle to the pick. (Lowered where it is assembled, the pick would be
+  // checked in the middle of them, against fingers that may even lie wholly inside a part,
+  // which the contact level's surface test cannot see; the IKEA table's aprons and stretchers
+  // and the bookcase's plinth were rested on placements "without a grasp" that way.)
+  const Eigen::AlignedBox3d site = assembly.Bounds();
+  const Eigen::Vector3d aside = table.up_W.unitOrthogonal();
+  resting_options.graspable = [&, site, aside](std::size_t part, const Eigen::Matrix3d& R_WP) {
+    Eigen::AlignedBox3d rotated;
     double lowest = std::numeric_limits<double>::infinity();
     for (const Eigen::Vector3d& v : assembly.part(part).mesh.vertices) {
+      rotated.extend(R_WP * v);
       lowest = std::min(lowest, table.up_W.dot(R_WP * v));
     }
-    X.translation() = (table.height - lowest) * table.up_W;
-    return contacts.Plan(pick_and_insert(part, X)).status == contact::ContactStatus::kGrasp;
+    // The centre of the part's box one site diagonal plus its own from the site's centre,
+    // aside; its lowest point on the table.
+    Eigen::Vector3d t = site.center() - rotated.center() +
+                        (site.diagonal().norm() + rotated.diagonal().norm()) * aside;
+    t += (table.height - lowest - table.up_W.dot(t)) * table.up_W;
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = R_WP;
+    X.translation() = t;
+    const contact::ContactResult r = contacts.Plan(pick_and_insert(part, X));
+    if (r.status != contact::ContactStatus::kGrasp) {
+      log::Debug("resting: part {}, up {} in its frame: no grasp for the pick and the insertion: {}",
+                 assembly.part(part).id, fmt::join((R_WP.transpose() * table.up_W).eval(), " "),
+                 r.reason);
+    }
+    return r.status == contact::ContactStatus::kGrasp;
   };
   const motion::RestingLayout layout = motion::ComputeRestingPoses(assembly, resting_options);
   result.resting_warnings = layout.warnings;

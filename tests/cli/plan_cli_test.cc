@@ -170,31 +170,14 @@ TEST_P(RealPlanTest, PlansAndVerifies) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
-                         // Assemblies whose plans are complete today (the others: see the
-                         // benchmark bench_plan and the issue notes).
+                         // A subset, for time (every real assembly's plan is complete: see
+                         // the benchmark bench_plan; the nut and bolt's verify alone takes
+                         // minutes on its thread meshes).
                          ::testing::Values("factory/round_peg_16mm_loose", "industreal/gears_4part",
                                            "fabrica/plumbers_block", "ikea_furniture/box_ivar_0666",
                                            "ikea_furniture/chair_agne_0010",
-                                           "ikea_furniture/table_liden_0921"),
-                         FolderTestName);
-
-// Shared assemblies whose plans are still incomplete (steps without a contact): `plan` exits 1,
-// but what it wrote must still pass verify, whose path check does not depend on the contacts
-// (the IKEA box once had a panel's sweep cut 0.0028 into its neighbour at a corner).
-class IncompleteRealPlanTest : public SharedAssemblyTest {};
-
-TEST_P(IncompleteRealPlanTest, WhatIsPlannedStillVerifies) {
-  const testing::TempDir dir;
-  const CommandResult plan =
-      RunCommand(Assemble("plan " + folder().string() + " -o " + dir.path().string()));
-  ASSERT_TRUE(plan.exit_code == 0 || plan.exit_code == 1) << plan.out << plan.err;
-  const CommandResult verify =
-      RunCommand(Assemble("verify " + (dir.path() / "plan.json").string()));
-  EXPECT_NE(verify.out.find(" 0 violations"), std::string::npos) << verify.out << verify.err;
-}
-
-INSTANTIATE_TEST_SUITE_P(Shared, IncompleteRealPlanTest,
-                         ::testing::Values("ikea_furniture/bookcase_billy_0190"),
+                                           "ikea_furniture/table_liden_0921",
+                                           "ikea_furniture/bookcase_billy_0190"),
                          FolderTestName);
 
 }  // namespace

@@ -206,11 +206,39 @@ TEST(RestingTest, ANarrowPlacementIsTakenOnlyWhenNoStableOneLeavesAGraspAndItSta
   EXPECT_NE(layout.warnings[0].find("part panel: "), std::string::npos) << layout.warnings[0];
   // On its long edge, not on an end: the long axis stays horizontal.
   EXPECT_LT(std::abs((pose.X_WP.linear() * Eigen::Vector3d::UnitX()).dot(up)), 1e-9);
-  // Balanced more finely than narrow_min_tip_angle: the most stable placement (flat) is kept.
+  // Balanced more finely than narrow_min_tip_angle: it stands in a holder (kHeld), or without
+  // the holder fallback, the most stable placement (flat) is kept, without a grasp.
   options.narrow_min_tip_angle = 5.0 * std::numbers::pi / 180;
+  const RestingLayout held = ComputeRestingPoses(assembly, options);
+  EXPECT_TRUE(standing(held.poses[panel].X_WP.linear()));
+  EXPECT_EQ(held.poses[panel].status, RestingStatus::kHeld);
+  EXPECT_STREQ(ToString(held.poses[panel].status), "in a holder");
+  EXPECT_NE(held.poses[panel].message.find("waits in a holder"), std::string::npos)
+      << held.poses[panel].message;
+  EXPECT_NE(held.poses[panel].message.find("tip over at 3.81°"), std::string::npos)
+      << held.poses[panel].message;
+  options.holder_fallback = false;
   const RestingLayout strict = ComputeRestingPoses(assembly, options);
   EXPECT_FALSE(standing(strict.poses[panel].X_WP.linear()));
   EXPECT_EQ(strict.poses[panel].status, RestingStatus::kComputed);
+  EXPECT_NE(strict.poses[panel].message.find("no stable hull face leaves a grasp"),
+            std::string::npos)
+      << strict.poses[panel].message;
+  options.holder_fallback = true;
+  // A face that does not hold the centre of mass at all is never taken, holder or not: a gripper
+  // that takes the panel only on its end (the 4 × 60 face: the COM 2 inside, it tips at 3.8° too),
+  // with the threshold above that, stands it on its end in a holder; one that takes it only
+  // at an angle no hull face gives leaves it flat.
+  options.graspable = [&](std::size_t part, const Eigen::Matrix3d& R_WP) {
+    return part != panel || std::abs((R_WP * Eigen::Vector3d::UnitX()).dot(up)) > 0.99;
+  };
+  const RestingLayout on_end = ComputeRestingPoses(assembly, options);
+  EXPECT_EQ(on_end.poses[panel].status, RestingStatus::kHeld);
+  EXPECT_GT(std::abs((on_end.poses[panel].X_WP.linear() * Eigen::Vector3d::UnitX()).dot(up)), 0.99);
+  options.graspable = [&](std::size_t part, const Eigen::Matrix3d&) { return part != panel; };
+  const RestingLayout never = ComputeRestingPoses(assembly, options);
+  EXPECT_EQ(never.poses[panel].status, RestingStatus::kComputed);
+  EXPECT_FALSE(standing(never.poses[panel].X_WP.linear()));
   // A placement within the margin that leaves a grasp is always preferred.
   options.narrow_min_tip_angle = 0;
   options.graspable = [](std::size_t, const Eigen::Matrix3d&) { return true; };

@@ -91,6 +91,13 @@ TEST(RunPipelineTest, ARestingPlacementIsCheckedForAGraspAwayFromTheAssemblySite
   }
   // Flat, its most stable placement (not on an edge, which it would need with that mistake).
   EXPECT_NEAR(std::abs(result.plan.X_WP_rest[1].linear()(2, 2)), 1.0, 1e-9);
+  // The plan says how each resting pose was chosen.
+  ASSERT_EQ(result.plan.resting_status.size(), 2u);
+  EXPECT_EQ(result.plan.resting_status[1], "computed");
+  EXPECT_EQ(result.plan.resting_note[1], "");
+  const nlohmann::json j = nlohmann::json::parse(PlanToJson(result.plan));
+  EXPECT_EQ(j["assembly"]["parts"][1]["resting_status"], "computed");
+  EXPECT_FALSE(j["assembly"]["parts"][1].contains("resting_note"));
   EXPECT_EQ(result.steps[1].contact_status, contact::ContactStatus::kGrasp)
       << result.steps[1].contact_reason;
 }

@@ -150,6 +150,8 @@ const char* ToString(RestingStatus status) {
       return "given pose rejected";
     case RestingStatus::kMarginal:
       return "marginally stable";
+    case RestingStatus::kHeld:
+      return "in a holder";
     case RestingStatus::kNoStableFace:
       return "no stable face";
     case RestingStatus::kOutsideWorkspace:
@@ -353,6 +355,8 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     // leaves a grasp and still has to be tipped by narrow_min_tip_angle before it falls (a thin
     // panel standing on its edge), flagged marginal.
     const StablePlacement* narrow = nullptr;
+    // Failing that, one that leaves a grasp but stands only in a holder (kHeld).
+    const StablePlacement* held = nullptr;
     bool none_graspable = false;  // a graspability test that no placement passes
     if (options.graspable) {
       // The most stable placement that `eligible` admits and that leaves a grasp.
@@ -370,10 +374,25 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
           return q.com_to_edge < margin && q.com_to_edge > 0 &&
                  std::atan(q.stability()) >= options.narrow_min_tip_angle;
         });
-        none_graspable = narrow == nullptr;
+        if (narrow == nullptr && options.holder_fallback) {
+          held = first_graspable([&](const StablePlacement& q) {
+            return q.com_to_edge < margin && q.com_to_edge > 0 &&
+                   std::atan(q.stability()) < options.narrow_min_tip_angle;
+          });
+        }
+        none_graspable = narrow == nullptr && held == nullptr;
       }
     }
-    if (narrow != nullptr) {
+    if (held != nullptr) {
+      R_WP = held->R_WP;
+      pose.stability = held->stability();
+      pose.status = RestingStatus::kHeld;
+      pose.message = fmt::format(
+          "no placement that stands by itself leaves a grasp; it waits in a holder (a rack or "
+          "slot, not modelled) on a face that keeps the centre of mass {:.3g} inside (alone, it "
+          "would tip over at {:.2f}°)",
+          held->com_to_edge, std::atan(held->stability()) * 180 / std::numbers::pi);
+    } else if (narrow != nullptr) {
       R_WP = narrow->R_WP;
       pose.stability = narrow->stability();
       pose.status = RestingStatus::kMarginal;

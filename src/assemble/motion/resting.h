@@ -57,6 +57,11 @@ enum class RestingStatus {
   kGivenRejected,     ///< the input's pose was off the table or in collision; computed instead
   kMarginal,          ///< no face keeps the COM inside by the margin: the most stable one is
                       ///< used; or, with a graspability test, a narrower face that leaves a grasp
+  kHeld,              ///< with a graspability test, when no placement that stands by itself
+                      ///< leaves a grasp: one that does, on a hull face that holds the COM but
+                      ///< tips over at less than narrow_min_tip_angle (a thin panel on its
+                      ///< edge), so it must wait in a holder that keeps it upright (a panel rack
+                      ///< or slot, not modelled)
   kNoStableFace,      ///< no hull face holds the COM at all: assembled orientation, lowered
   kOutsideWorkspace,  ///< stable, but laid out beyond the workspace radius (no room inside)
 };
@@ -91,6 +96,12 @@ struct RestingOptions {
   /// most stable first, if the part must be tipped by at least this angle (radians) before it
   /// falls; status kMarginal. Parts balanced more finely than this keep the most stable placement.
   double narrow_min_tip_angle = 2.0 * std::numbers::pi / 180;
+  /// With `graspable`, when no placement that stands by itself (within the margin, or narrow as
+  /// above) leaves a grasp: the most stable placement that does among the faces that hold the
+  /// centre of mass but more finely than narrow_min_tip_angle, in a holder (status kHeld). Real
+  /// cells present thin panels that way, in a rack; a parallel-jaw hand cannot pick up a panel
+  /// lying flat that is wider than it opens. false: the most stable placement, without a grasp.
+  bool holder_fallback = true;
 };
 
 struct RestingPose {

@@ -176,7 +176,11 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   const motion::RestingLayout layout = motion::ComputeRestingPoses(assembly, resting_options);
   result.resting_warnings = layout.warnings;
   plan.table_height = layout.table.height;
-  for (const motion::RestingPose& r : layout.poses) plan.X_WP_rest.push_back(r.X_WP);
+  for (const motion::RestingPose& r : layout.poses) {
+    plan.X_WP_rest.push_back(r.X_WP);
+    plan.resting_status.emplace_back(motion::ToString(r.status));
+    plan.resting_note.push_back(r.message);
+  }
   motion::MotionOptions motion_options = options.motion;
   motion_options.seed = options.seed;
   // How far below the part the gripper can reach: the diagonal of its box at full opening

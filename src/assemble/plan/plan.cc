@@ -111,6 +111,10 @@ std::string PlanToJson(const Plan& plan) {
               {"mesh", MeshName(i, part.id)},
               {"assembled_pose", internal::PoseToJson(part.X_WP)}};
     if (i < plan.X_WP_rest.size()) p["resting_pose"] = internal::PoseToJson(plan.X_WP_rest[i]);
+    if (i < plan.resting_status.size()) p["resting_status"] = plan.resting_status[i];
+    if (i < plan.resting_note.size() && !plan.resting_note[i].empty()) {
+      p["resting_note"] = plan.resting_note[i];
+    }
     parts.push_back(std::move(p));
   }
   json j;

@@ -51,6 +51,10 @@ struct PlanTimes {
 struct Plan {
   const geometry::Assembly* assembly = nullptr;
   std::vector<Eigen::Isometry3d> X_WP_rest;  ///< per part
+  /// Per part (or empty): how its resting pose was chosen (motion::ToString(RestingStatus), e.g.
+  /// "computed", "in a holder") and the resting level's note on it ("" when none); written as
+  /// parts[].resting_status and parts[].resting_note.
+  std::vector<std::string> resting_status, resting_note;
   std::vector<std::size_t> sequence;         ///< assembly order
   std::vector<PlanStep> steps;               ///< one per part, in sequence order
   std::uint64_t seed = 1;

@@ -230,7 +230,7 @@
         parts.forEach(function (p) { place(p.id, objects[p.id].assembled, COLORS.assembled, 1); });
         label('step-label', 'blueprint (target)');
         label('part-label', 'all ' + parts.length + ' parts');
-        ['static-label', 'contact-label', 'quality-label', 'path-label'].forEach(
+        ['static-label', 'contact-label', 'quality-label', 'path-label', 'rest-label'].forEach(
             function (id) { label(id, '–'); });
       } else {
         const k = current - 1;
@@ -260,6 +260,12 @@
                                : c.kind === 'push' ? 'residual ' + fmt(c.residual) : '–');
         label('path-label', step.path.length + ' poses, length ' + fmt(step.path_length) + ' ' +
               (plan.units || ''));
+        const info = partById[step.part] || {};
+        const rests = { 'in a holder': 'in a holder (rack or slot, not modelled): alone it tips over',
+                        'marginally stable': 'on the table, marginally stable',
+                        'no stable face': 'on the table, not stable alone',
+                        'outside workspace': 'on the table, beyond the workspace radius' };
+        label('rest-label', rests[info.resting_status] || 'on the table');
       }
       slider.value = String(current);
       document.getElementById('step-count').textContent = current + ' / ' + stepCount;

@@ -121,5 +121,78 @@ TEST(CollisionTest, MeshPenetrationDepthOfAPegSunkIntoABlock) {
             0.0);
 }
 
+TEST(CollisionTest, APenetrationTrackerGivesMeshPenetrationDepthAlongAPath) {
+  // A pin through a plate's hole: along the hole's axis (sliding along its wall, within the
+  // tolerance), then pushed sideways into the wall, pulled out, and swept over the plate.
+  const TriangleMesh plate = MakePlateWithHole({30, 30, 6}, 3.0, 48);
+  const TriangleMesh pin = MakeCylinder(2.95, 20, 48);
+  const CollisionMesh plate_mesh(plate), pin_mesh(pin);
+  const PenetrationBody a = MakePenetrationBody(plate_mesh, 256);
+  const PenetrationBody b = MakePenetrationBody(pin_mesh, 256);
+  std::vector<Eigen::Isometry3d> path;
+  for (int k = 0; k <= 60; ++k) path.push_back(Translation(0, 0, -20 + 0.5 * k));  // down the hole
+  for (int k = 1; k <= 20; ++k) path.push_back(Translation(0.05 * k, 0, 10));      // into the wall
+  for (int k = 1; k <= 40; ++k) {  // tilting out of it, then up and over the plate
+    Eigen::Isometry3d X = Translation(1 - 0.025 * k, 0.3 * k, 10 + 0.4 * k);
+    X.rotate(Eigen::AngleAxisd(0.02 * k, Eigen::Vector3d::UnitX()));
+    path.push_back(X);
+  }
+  for (const double tolerance : {0.0, 0.2}) {
+    PenetrationTracker tracker(a, b, tolerance), stopping(a, b, tolerance);
+    int deep = 0;
+    for (std::size_t k = 0; k < path.size(); ++k) {
+      const double expected =
+          MeshPenetrationDepth(a, Eigen::Isometry3d::Identity(), b, path[k], tolerance);
+      EXPECT_EQ(tracker.Depth(Eigen::Isometry3d::Identity(), path[k]), expected)
+          << "pose " << k << ", tolerance " << tolerance;
+      deep += expected > tolerance;
+      // With stop_above, the same lower bound as MeshPenetrationDepth's.
+      EXPECT_EQ(stopping.Depth(Eigen::Isometry3d::Identity(), path[k], tolerance),
+                MeshPenetrationDepth(a, Eigen::Isometry3d::Identity(), b, path[k], tolerance,
+                                     tolerance))
+          << "pose " << k << ", tolerance " << tolerance;
+    }
+    EXPECT_GT(deep, 5) << tolerance;  // the push into the wall penetrates
+    EXPECT_GT(tracker.skipped(), tracker.measured()) << tolerance;
+  }
+}
+
+TEST(CollisionTest, APenetrationTrackerAgreesAlongARandomWalkOfJumps) {
+  // Jumps of every size, from a hundredth of the tolerance to several times the clearance, so
+  // that probes leave their budgets by a little and by a lot: a pin in and about a plate's hole
+  // (probes outside the other's box, inside it but outside the surface, nearer the surface than
+  // the tolerance, and deeper).
+  const TriangleMesh plate = MakePlateWithHole({30, 30, 6}, 3.0, 48);
+  const CollisionMesh plate_mesh(plate);
+  const PenetrationBody a = MakePenetrationBody(plate_mesh, 256);
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  Rng rng(7);
+  for (const double pin_radius : {2.0, 2.9}) {
+    const CollisionMesh pin_mesh(MakeCylinder(pin_radius, 20, 48));
+    const PenetrationBody b = MakePenetrationBody(pin_mesh, 256);
+    for (const double tolerance : {0.0, 0.1, 0.3}) {
+      PenetrationTracker tracker(a, b, tolerance);
+      Eigen::Vector3d t(0, 0, 0);
+      double angle = 0;
+      int deep = 0;
+      for (int k = 0; k < 200; ++k) {
+        const double scale = std::pow(10.0, rng.Uniform(-2.5, 0.5));
+        t += scale * Eigen::Vector3d(rng.Uniform(-1, 1), rng.Uniform(-1, 1), rng.Uniform(-1, 1));
+        const double side = 3.0 - pin_radius + tolerance + 0.15;  // at times into the wall
+        t = t.cwiseMax(Eigen::Vector3d(-side, -side, -14)).cwiseMin(Eigen::Vector3d(side, side, 14));
+        angle = std::clamp(angle + 0.01 * scale * rng.Uniform(-1, 1), -0.02, 0.02);
+        Eigen::Isometry3d X = Translation(t.x(), t.y(), t.z());
+        X.rotate(Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitY()));
+        const double expected = MeshPenetrationDepth(a, I, b, X, tolerance);
+        ASSERT_EQ(tracker.Depth(I, X), expected)
+            << "pin " << pin_radius << ", tolerance " << tolerance << ", pose " << k;
+        deep += expected > tolerance;
+      }
+      EXPECT_GT(deep, 10) << pin_radius << " " << tolerance;
+      EXPECT_GT(tracker.skipped(), tracker.measured()) << pin_radius << " " << tolerance;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace assemble::geometry

@@ -94,4 +94,66 @@ double MeshPenetrationDepth(const PenetrationBody& a, const Eigen::Isometry3d& X
   return std::max(ab, OneWay(b, X_WB, a, X_WA, tolerance, stop_above));
 }
 
+PenetrationTracker::PenetrationTracker(const PenetrationBody& a, const PenetrationBody& b,
+                                       double tolerance)
+    : a_(a), b_(b), tolerance_(tolerance) {
+  a_in_b_.at.resize(a.probes.size());
+  a_in_b_.budget.assign(a.probes.size(), -1);
+  b_in_a_.at.resize(b.probes.size());
+  b_in_a_.budget.assign(b.probes.size(), -1);
+}
+
+// OneWay above, skipping the probes still within their budgets: a skipped probe is no deeper
+// than the tolerance, which OneWay would have passed over too (it counts only distances beyond
+// max(tolerance, deepest)), so the deepest probe, and the first one beyond stop_above, are the
+// same.
+double PenetrationTracker::OneWay(const PenetrationBody& m, const Eigen::Isometry3d& X_WM,
+                                  const PenetrationBody& f, const Eigen::Isometry3d& X_WF,
+                                  double stop_above, Memory& memory) {
+  const Eigen::Isometry3d X_FM = X_WF.inverse() * X_WM;
+  double deepest = 0;
+  for (std::size_t k = 0; k < m.probes.size(); ++k) {
+    const Eigen::Vector3d p = X_FM * m.probes[k];
+    if (memory.budget[k] >= 0 && (p - memory.at[k]).squaredNorm() < memory.budget[k] * memory.budget[k]) {
+      ++skipped_;
+      continue;
+    }
+    ++measured_;
+    memory.at[k] = p;
+    const double outside_box = f.bounds.exteriorDistance(p);
+    if (outside_box > 0) {
+      memory.budget[k] = outside_box + tolerance_;
+      continue;
+    }
+    const double distance = PointToSurfaceDistance(*f.mesh, p);
+    if (distance <= std::max(tolerance_, deepest)) {
+      memory.budget[k] = std::max(0.0, tolerance_ - distance);
+      continue;
+    }
+    const bool inside = f.rays ? IsInside(f.mesh->mesh(), *f.rays, p)
+                               : WindingNumber(f.mesh->mesh(), p) >= 0.5;
+    if (!inside) {
+      memory.budget[k] = distance + tolerance_;
+      continue;
+    }
+    memory.budget[k] = 0;  // deeper than the tolerance: measured again at the next pose
+    deepest = distance;
+    if (deepest > stop_above) break;
+  }
+  return deepest;
+}
+
+double PenetrationTracker::Depth(const Eigen::Isometry3d& X_WA, const Eigen::Isometry3d& X_WB,
+                                 double stop_above) {
+  CollisionRequest request;
+  request.compute_contacts = false;
+  if (!Collide(*a_.mesh, X_WA, *b_.mesh, X_WB, request).collides &&
+      !OneContainsTheOther(*a_.mesh, X_WA, *b_.mesh, X_WB)) {
+    return 0;
+  }
+  const double ab = OneWay(a_, X_WA, b_, X_WB, stop_above, a_in_b_);
+  if (ab > stop_above) return ab;
+  return std::max(ab, OneWay(b_, X_WB, a_, X_WA, stop_above, b_in_a_));
+}
+
 }  // namespace assemble::geometry

@@ -56,4 +56,37 @@ double MeshPenetrationDepth(const PenetrationBody& a, const Eigen::Isometry3d& X
                             double tolerance,
                             double stop_above = std::numeric_limits<double>::infinity());
 
+/// MeshPenetrationDepth of the same two bodies at a sequence of poses (a path checked pose by
+/// pose), with the same answer at every pose, cheaper. The signed distance to a surface is
+/// 1-Lipschitz, so once a probe has been measured, at a point p in the other body's frame, it
+/// cannot be deeper than the tolerance until it is more than a budget from p: its distance plus
+/// the tolerance when it was outside (outside the other's box, or outside the surface), the
+/// tolerance minus its distance when it was nearer the surface than that (inside or not, which
+/// is not tested there). A probe still within its budget is skipped; every other one is measured
+/// as MeshPenetrationDepth measures it. Hand-written: FCL has no incremental distance query.
+class PenetrationTracker {
+ public:
+  /// The bodies must outlive the tracker.
+  PenetrationTracker(const PenetrationBody& a, const PenetrationBody& b, double tolerance);
+  /// MeshPenetrationDepth(a, X_WA, b, X_WB, tolerance, stop_above).
+  double Depth(const Eigen::Isometry3d& X_WA, const Eigen::Isometry3d& X_WB,
+               double stop_above = std::numeric_limits<double>::infinity());
+  /// Probe measurements made and skipped so far (both directions).
+  std::size_t measured() const { return measured_; }
+  std::size_t skipped() const { return skipped_; }
+
+ private:
+  struct Memory {
+    std::vector<Eigen::Vector3d> at;  // where each probe was last measured (the other's frame)
+    std::vector<double> budget;       // how far it may move from there (−1: never measured)
+  };
+  double OneWay(const PenetrationBody& m, const Eigen::Isometry3d& X_WM, const PenetrationBody& f,
+                const Eigen::Isometry3d& X_WF, double stop_above, Memory& memory);
+  const PenetrationBody& a_;
+  const PenetrationBody& b_;
+  double tolerance_;
+  Memory a_in_b_, b_in_a_;
+  std::size_t measured_ = 0, skipped_ = 0;
+};
+
 }  // namespace assemble::geometry

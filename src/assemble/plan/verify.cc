@@ -11,8 +11,11 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <tuple>
+#include <utility>
 
 #include "assemble/common/error.h"
+#include "assemble/common/progress.h"
 #include "assemble/contact/grasp.h"
 #include "assemble/contact/gripper.h"
 #include "assemble/geometry/collision.h"
@@ -193,6 +196,14 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
   const double pose_tolerance = options.pose_tolerance_relative * diagonal;
   const double interpolation_step = options.interpolation_step_relative * diagonal;
   const double surface_tolerance = options.surface_tolerance_relative * diagonal;
+  // Progress on a terminal, by path segment (a threaded part's plan takes tens of seconds).
+  std::size_t segments = 0, segments_done = 0;
+  for (const json& step : steps) {
+    if (step.is_object() && step.contains("path") && step["path"].is_array()) {
+      segments += step["path"].size();
+    }
+  }
+  ProgressBar progress("verify", segments);
   for (std::size_t k = 0; k < steps.size(); ++k) {
     const int s = static_cast<int>(k);
     const std::string context = fmt::format("{}: steps[{}]", file, k);
@@ -311,6 +322,13 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
 
     // The path, interpolated: the part (and the tool) against the statics and the table.
     bool reported_penetration = false, reported_table = false, reported_tool = false;
+    // One tracker per static part: the same depths as MeshPenetrationDepth pose by pose, with
+    // each probe measured again only once it has moved far enough to matter.
+    std::map<std::size_t, geometry::PenetrationTracker> trackers;
+    for (std::size_t q : statics) {
+      trackers.emplace(std::piecewise_construct, std::forward_as_tuple(q),
+                       std::forward_as_tuple(part.body, parts[q].body, tolerance + overlap(p, q)));
+    }
     for (std::size_t i = 0; i + 1 < path.size() || i == 0; ++i) {
       const Isometry3d& a = path[i];
       const Isometry3d& b = path[std::min(i + 1, path.size() - 1)];
@@ -328,8 +346,7 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
         for (std::size_t q : statics) {
           if (!reported_penetration) {
             const double allowed = tolerance + overlap(p, q);
-            const double depth = geometry::MeshPenetrationDepth(part.body, X, parts[q].body,
-                                                                parts[q].X_WP, allowed, allowed);
+            const double depth = trackers.at(q).Depth(X, parts[q].X_WP, allowed);
             if (depth > allowed) {
               violation(s, pose, fmt::format("the part penetrates \"{}\" by {:.4g} or more "
                                              "(allowed {:.3g})",
@@ -352,6 +369,10 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
                                          kind == "grasp" ? "gripper" : "pusher"));
           reported_tool = true;
         }
+      }
+      ++segments_done;
+      if (segments_done % 64 == 0) {
+        progress.Update(segments_done, fmt::format("step {} of {}", k + 1, steps.size()));
       }
       if (path.size() == 1) break;
     }

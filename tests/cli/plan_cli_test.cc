@@ -171,13 +171,14 @@ TEST_P(RealPlanTest, PlansAndVerifies) {
 
 INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
                          // A subset, for time (every real assembly's plan is complete: see
-                         // the benchmark bench_plan; the nut and bolt's verify alone takes
-                         // minutes on its thread meshes).
+                         // the benchmark bench_plan); the nut and bolt's thread meshes make its
+                         // verify the slowest, about 40 s.
                          ::testing::Values("factory/round_peg_16mm_loose", "industreal/gears_4part",
                                            "fabrica/plumbers_block", "ikea_furniture/box_ivar_0666",
                                            "ikea_furniture/chair_agne_0010",
                                            "ikea_furniture/table_liden_0921",
-                                           "ikea_furniture/bookcase_billy_0190"),
+                                           "ikea_furniture/bookcase_billy_0190",
+                                           "factory/nut_bolt_m16_loose"),
                          FolderTestName);
 
 }  // namespace

@@ -970,6 +970,11 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
       kTurnAdvanceSteps * opt.step, torque_norm > 0 ? 0.0 : kMinHeadway * turn_steps * opt.step);
   Vector3d com_window_start = com_start;
   double window_rotation_start = 0;
+  // A screw push's window is a quarter of that: the headway it needs is per turn turned, so a
+  // quarter turn of a thread makes a quarter of it, and a part spinning in place on an axle (a
+  // generated bearing or pulley on its shaft) is stopped four times sooner.
+  const int window_steps =
+      torque_norm > 0 ? std::max(options.stall_steps, turn_steps / 4) : turn_steps;
 
   while (true) {
     if (options.cancelled && result.steps % kCancelPollSteps == 0 && options.cancelled()) {
@@ -1127,7 +1132,7 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
       com_checkpoint = X * com_M;
       rotation_checkpoint = travel.rotation;
     }
-    if (result.steps % turn_steps == 0) {
+    if (result.steps % window_steps == 0) {
       const double advance = (X * com_M - com_window_start).norm();
       const double wanted =
           std::max(min_window_advance, options.min_advance_per_turn *
@@ -1136,7 +1141,7 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
         return finish(PushStatus::kStuck,
                       fmt::format("no headway: the centre of mass moved {:.3g} over the last {} "
                                   "steps, less than {:.3g} (after {} steps)",
-                                  advance, turn_steps, wanted, result.steps));
+                                  advance, window_steps, wanted, result.steps));
       }
       com_window_start = X * com_M;
       window_rotation_start = travel.rotation;

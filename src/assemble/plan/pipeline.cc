@@ -146,8 +146,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   // layout puts every resting part beyond the site's clearance ring, so the parts assembled
   // before it are no obstacle to the pick. (Lowered where it is assembled, the pick would be
   // checked in the middle of them, against fingers that may even lie wholly inside a part,
-  // which the contact level's surface test cannot see; the IKEA table's aprons and stretchers
-  // and the bookcase's plinth were rested on placements "without a grasp" that way.)
+  // which the contact level's surface test cannot see; two of the IKEA table's boards and the
+  // bookcase's plinth were rested on placements "without a grasp" that way.)
   const Eigen::AlignedBox3d site = assembly.Bounds();
   const Eigen::Vector3d aside = table.up_W.unitOrthogonal();
   resting_options.graspable = [&, site, aside](std::size_t part, const Eigen::Matrix3d& R_WP) {

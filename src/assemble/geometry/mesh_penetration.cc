@@ -56,42 +56,11 @@ bool IsInside(const TriangleMesh& mesh, const MeshRayCaster& rays, const Eigen::
   return WindingNumber(mesh, p) >= 0.5;
 }
 
-namespace {
-
-// Deepest probe of M (posed X_WM) inside F (posed X_WF), beyond `tolerance`; stops past
-// `stop_above`.
-double OneWay(const PenetrationBody& m, const Eigen::Isometry3d& X_WM, const PenetrationBody& f,
-              const Eigen::Isometry3d& X_WF, double tolerance, double stop_above) {
-  const Eigen::Isometry3d X_FM = X_WF.inverse() * X_WM;
-  double deepest = 0;
-  for (const Eigen::Vector3d& v : m.probes) {
-    const Eigen::Vector3d p = X_FM * v;
-    if (f.bounds.exteriorDistance(p) > 0) continue;
-    const double distance = PointToSurfaceDistance(*f.mesh, p);
-    if (distance <= std::max(tolerance, deepest)) continue;
-    const bool inside = f.rays ? IsInside(f.mesh->mesh(), *f.rays, p)
-                               : WindingNumber(f.mesh->mesh(), p) >= 0.5;
-    if (!inside) continue;
-    deepest = distance;
-    if (deepest > stop_above) break;
-  }
-  return deepest;
-}
-
-}  // namespace
-
 double MeshPenetrationDepth(const PenetrationBody& a, const Eigen::Isometry3d& X_WA,
                             const PenetrationBody& b, const Eigen::Isometry3d& X_WB,
                             double tolerance, double stop_above) {
-  CollisionRequest request;
-  request.compute_contacts = false;
-  if (!Collide(*a.mesh, X_WA, *b.mesh, X_WB, request).collides &&
-      !OneContainsTheOther(*a.mesh, X_WA, *b.mesh, X_WB)) {
-    return 0;
-  }
-  const double ab = OneWay(a, X_WA, b, X_WB, tolerance, stop_above);
-  if (ab > stop_above) return ab;
-  return std::max(ab, OneWay(b, X_WB, a, X_WA, tolerance, stop_above));
+  // A tracker with nothing remembered measures every probe.
+  return PenetrationTracker(a, b, tolerance).Depth(X_WA, X_WB, stop_above);
 }
 
 PenetrationTracker::PenetrationTracker(const PenetrationBody& a, const PenetrationBody& b,
@@ -103,10 +72,10 @@ PenetrationTracker::PenetrationTracker(const PenetrationBody& a, const Penetrati
   b_in_a_.budget.assign(b.probes.size(), -1);
 }
 
-// OneWay above, skipping the probes still within their budgets: a skipped probe is no deeper
-// than the tolerance, which OneWay would have passed over too (it counts only distances beyond
-// max(tolerance, deepest)), so the deepest probe, and the first one beyond stop_above, are the
-// same.
+// Deepest probe of M (posed X_WM) inside F (posed X_WF), beyond the tolerance; stops past
+// `stop_above`. A probe still within its budget is skipped: it is no deeper than the tolerance,
+// and only probes deeper than max(tolerance, deepest) count, so the deepest probe, and the
+// first one beyond stop_above, are those a measurement of every probe finds.
 double PenetrationTracker::OneWay(const PenetrationBody& m, const Eigen::Isometry3d& X_WM,
                                   const PenetrationBody& f, const Eigen::Isometry3d& X_WF,
                                   double stop_above, Memory& memory) {

@@ -420,6 +420,34 @@ TEST(DisassemblyTest, ASweepSlidesAlongTheWallAndStopsWhereThePartIsFirstClear) 
   EXPECT_EQ(blocked.blockers, request.others);
 }
 
+TEST(DisassemblyTest, NoScrewPushAboutTheAxisOfASolidOfRevolution) {
+  // A collar on an axle between two stops, which hold it: every push fails. About its own axis a
+  // round collar only spins, so of its 12 screw pushes (± each of 3 axes, 2 turning senses) the
+  // 4 about that axis are not simulated; a square collar on the same axle keeps all 12.
+  const auto pushes_of = [](const TriangleMesh& collar) {
+    const Assembly assembly = testing::MakeWorldAssembly({
+        {"axle", geometry::MakeCylinder(2, 40, 48)},
+        {"collar", collar},
+        {"stop1", Moved(geometry::MakePlateWithHole({12, 12, 2}, 2.05, 48), {0, 0, 3.3})},
+        {"stop2", Moved(geometry::MakePlateWithHole({12, 12, 2}, 2.05, 48), {0, 0, -3.3})},
+    });
+    RemovalOptions options;
+    options.chain_pushes = false;
+    options.table = false;
+    const PhysicsRemovalOracle oracle(assembly, options);
+    RemovalRequest request;
+    request.part = *assembly.FindPart("collar");
+    request.others = Bit(0) | Bit(2) | Bit(3);
+    request.effort = RemovalEffort::kPhysics;
+    const Removal r = oracle.TryRemove(request);
+    EXPECT_FALSE(r.feasible);
+    return r.simulations;
+  };
+  // 6 axis pushes, the screws, 12 diagonal pushes.
+  EXPECT_EQ(pushes_of(geometry::MakeTube(2.3, 5, 4, 48)), 6 + 8 + 12);
+  EXPECT_EQ(pushes_of(geometry::MakePlateWithHole({10, 10, 4}, 2.3, 48)), 6 + 12 + 12);
+}
+
 TEST(DisassemblyTest, SameAnswerForAnyThreadCountAndRepeatedRuns) {
   const Assembly assembly = testing::MakeWorldAssembly({{"base", Cup(-10, 10)},
                                           {"pin", Peg(-10, 10)},

@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <memory>
 #include <optional>
 
 #include "assemble/common/error.h"
@@ -55,6 +57,28 @@ void AddDirection(std::vector<Eigen::Vector3d>* directions, const Eigen::Vector3
   directions->push_back(u);
 }
 
+// How far the part's surface moves off itself when the part is turned about the axis `e_P`
+// through `centre_P` (both in the part frame): the largest |signed distance| of the turned
+// samples (at most 256 of them, evenly by index), over three turns chosen to be no multiple of
+// any small-order symmetry (37°, 71°, 143°). About zero for a solid of revolution about that
+// axis (its faceting aside), about a thread's depth for a threaded one, whose surface only a
+// screw motion carries onto itself.
+double TurnDeviation(const geometry::SignedDistanceField& sdf,
+                     const std::vector<Eigen::Vector3d>& samples_P,
+                     const Eigen::Vector3d& centre_P, const Eigen::Vector3d& e_P) {
+  const geometry::SignedDistanceField::Query query(sdf);
+  double deviation = 0;
+  const std::size_t n = samples_P.size(), count = std::min<std::size_t>(n, 256);
+  for (const double degrees : {37.0, 71.0, 143.0}) {
+    const Eigen::AngleAxisd turn(degrees * M_PI / 180.0, e_P.normalized());
+    for (std::size_t j = 0; j < count; ++j) {
+      const Eigen::Vector3d& p = samples_P[j * n / count];
+      deviation = std::max(deviation, std::abs(query.Distance(centre_P + turn * (p - centre_P))));
+    }
+  }
+  return deviation;
+}
+
 }  // namespace
 
 struct PhysicsRemovalOracle::Model {
@@ -86,6 +110,11 @@ struct PhysicsRemovalOracle::Model {
     return false;
   }
   std::vector<PartData> parts;
+  // Per part and push axis (index part * kMaxPushAxes + axis): whether the part is a solid of
+  // revolution about that axis through its centre of mass (1), not (0), or not known yet (-1).
+  // Filled on first use by any thread (each entry is a pure function of the part).
+  static constexpr std::size_t kMaxPushAxes = 6;
+  std::unique_ptr<std::atomic<std::int8_t>[]> revolves;
   std::vector<std::vector<double>> initial_overlap;  // [a][b], symmetric
   mutable physics::ContactSampleCache sample_cache;  // the pushes' contact samples, per part
 
@@ -315,6 +344,8 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
   m.tolerance = options.penetration_tolerance_relative * m.diagonal;
   m.clearance = options.clearance_relative * m.diagonal;
   m.parts.resize(n);
+  m.revolves = std::make_unique<std::atomic<std::int8_t>[]>(n * Model::kMaxPushAxes);
+  for (std::size_t j = 0; j < n * Model::kMaxPushAxes; ++j) m.revolves[j] = -1;
   // Each part's set-up is dominated by its signed distance field, whose build time grows with the
   // surface area in voxels and the triangle count (measured: ~0.8 µs per band voxel, ~18 µs per
   // triangle). The parts are taken longest first from a shared counter (longest-processing-time
@@ -514,9 +545,28 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   }
   std::stable_sort(by_symmetry.begin(), by_symmetry.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
+  // A screw about an axis the part is a solid of revolution about only spins it in place: the
+  // contacts are frictionless, so the turn does not change what the push along that axis (tried
+  // above) does, and on an axle it spins until the headway test stops it (the generated bearings,
+  // pulleys and caps on their shafts: most of the dataset's simulated time). Such screws are
+  // skipped. A part counts as one when turning it moves its surface off itself by less than a
+  // voxel of its own field, the resolution the simulator sees it at (a thread moves it by its
+  // depth: the M16 nut's and bolt's by more than the field's 2-voxel band).
+  const auto revolves_about = [&](std::size_t k) {
+    std::atomic<std::int8_t>& known = m.revolves[part * Model::kMaxPushAxes + k];
+    if (known.load() < 0) {
+      const geometry::SignedDistanceField& sdf = m.assembly->geometry(part).sdf();
+      const double deviation =
+          TurnDeviation(sdf, m.parts[part].samples, mass.center_of_mass,
+                        X_WP.linear().transpose() * axes[k]);
+      known.store(deviation < sdf.voxel_size() ? 1 : 0);
+    }
+    return known.load() == 1;
+  };
   for (const auto& [asymmetry, k] : by_symmetry) {
     const Eigen::Vector3d& e = axes[k];
     const Eigen::Vector3d e_P = X_WP.linear().transpose() * e;
+    if (k < Model::kMaxPushAxes && revolves_about(k)) continue;
     const double moment = e_P.dot(mass.inertia * e_P);
     for (double s : {1.0, -1.0}) {
       pushes.push_back({mass.volume * e, s * moment * (2 * M_PI / pitch) * e});

@@ -546,12 +546,13 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   std::stable_sort(by_symmetry.begin(), by_symmetry.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
   // A screw about an axis the part is a solid of revolution about only spins it in place: the
-  // contacts are frictionless, so the turn does not change what the push along that axis (tried
-  // above) does, and on an axle it spins until the headway test stops it (the generated bearings,
-  // pulleys and caps on their shafts: most of the dataset's simulated time). Such screws are
-  // skipped. A part counts as one when turning it moves its surface off itself by less than a
-  // voxel of its own field, the resolution the simulator sees it at (a thread moves it by its
-  // depth: the M16 nut's and bolt's by more than the field's 2-voxel band).
+  // contacts are frictionless (PushOptions::friction 0), so the turn does not change what the
+  // push along that axis (tried above) does, and on an axle it spins until the headway test
+  // stops it (the generated bearings, caps and collars on their shafts: 9 of the 24 s of screws
+  // on 14 generated blueprints). Such screws are skipped. A part counts as one when turning it
+  // moves its surface off itself by less than a voxel of its own field, the resolution the
+  // simulator sees it at (a thread moves it by its depth: the M16 nut's and bolt's by more than
+  // the field's 2-voxel band).
   const auto revolves_about = [&](std::size_t k) {
     std::atomic<std::int8_t>& known = m.revolves[part * Model::kMaxPushAxes + k];
     if (known.load() < 0) {

@@ -32,6 +32,9 @@ inline std::unique_ptr<Fixture> MakeFixture() {
       geometry::Assembly("demo", std::move(parts), geometry::Units::kMillimeter, {0, 0, 1}));
   Plan& plan = f->plan;
   plan.X_WP_rest = {At(0, 0, 2), At(40, 0, 5)};
+  // The block as if it could not stand alone: the viewer draws its holder.
+  plan.resting_status = {"computed", "in a holder"};
+  plan.resting_note = {"", "waits in a holder"};
   plan.sequence = {0, 1};
   PlanStep base;
   base.part = 0;

@@ -96,6 +96,16 @@ function fail(message) {
     }
     await page.screenshot({ path: path.join(shots, 'browser_last.png') });
 
+    // A part that waits in a holder: the panel says so at its step, the legend has the holder.
+    const heldIndex = plan.steps.findIndex((step) => plan.assembly.parts.some(
+        (part) => part.id === step.part && part.resting_status === 'in a holder'));
+    if (heldIndex >= 0) {
+      await page.evaluate((k) => window.assembleViewer.show(k + 1, 0), heldIndex);
+      const rests = await page.textContent('#rest-label');
+      if (!rests.includes('holder')) fail(`a held part's step says it rests "${rests}"`);
+      if (!(await page.$('#holder-key'))) fail('a plan with a held part has no holder in the legend');
+    }
+
     // Play runs the animation forward.
     await page.evaluate(() => window.assembleViewer.show(0, 1));
     await page.click('#play');

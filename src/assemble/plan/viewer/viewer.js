@@ -12,6 +12,7 @@
     contact: 0xff3b3b,
     path: 0xffd166,
     table: 0x3a4047,
+    holder: 0x9c8052,
   };
 
   function fail(message) {
@@ -126,6 +127,51 @@
     grid.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), up);
     grid.position.copy(centerOnTable).add(up.clone().multiplyScalar(5e-4 * size));
     scene.add(grid);
+
+    // A part that waits "in a holder" (it would tip over alone: a thin panel on its edge) gets a
+    // block round the bottom of its resting pose, to show that something keeps it upright (the
+    // plan does not say what; a rack or slot).
+    parts.forEach(function (part) {
+      if (part.resting_status !== 'in a holder') return;
+      const o = objects[part.id];
+      const box = o.mesh.geometry.boundingBox;
+      const upInPart = up.clone().applyQuaternion(o.resting.q.clone().inverse());
+      const axes = ['x', 'y', 'z'];
+      let vertical = 0;
+      axes.forEach(function (a, i) {
+        if (Math.abs(upInPart[a]) > Math.abs(upInPart[axes[vertical]])) vertical = i;
+      });
+      const lo = box.min.clone(), hi = box.max.clone();
+      const extent = box.getSize(new THREE.Vector3());
+      const height = extent[axes[vertical]];
+      const thin = Math.min.apply(null, axes.filter(function (a, i) { return i !== vertical; })
+          .map(function (a) { return extent[a]; }));
+      axes.forEach(function (a, i) {
+        if (i === vertical) return;
+        lo[a] -= thin + 0.01 * height;
+        hi[a] += thin + 0.01 * height;
+      });
+      // The bottom fifth, on whichever end of the vertical axis is down.
+      const a = axes[vertical];
+      if (upInPart[a] > 0) hi[a] = box.min[a] + 0.2 * height;
+      else lo[a] = box.max[a] - 0.2 * height;
+      const holder = new THREE.Mesh(
+          new THREE.BoxBufferGeometry(hi.x - lo.x, hi.y - lo.y, hi.z - lo.z),
+          new THREE.MeshStandardMaterial({ color: COLORS.holder, roughness: 0.9, metalness: 0,
+                                           transparent: true, opacity: 0.55 }));
+      const centre = lo.clone().add(hi).multiplyScalar(0.5);
+      holder.position.copy(centre.applyQuaternion(o.resting.q).add(o.resting.p));
+      holder.quaternion.copy(o.resting.q);
+      scene.add(holder);
+      if (!document.getElementById('holder-key')) {
+        const key = document.createElement('span');
+        key.id = 'holder-key';
+        key.style.background = '#9c8052';
+        const legend = document.getElementById('legend');
+        legend.appendChild(key);
+        legend.appendChild(document.createTextNode('holder'));
+      }
+    });
 
     // ---- camera ----
     const camera = new THREE.PerspectiveCamera(40, container.clientWidth / container.clientHeight,

@@ -181,5 +181,38 @@ INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
                                            "factory/nut_bolt_m16_loose"),
                          FolderTestName);
 
+// The IKEA bookcase's back panel (397 x 452 x 3.6 mm) is wider both ways than the hand opens
+// and tips over on its edge: it waits in a holder, and the plan says so; with --no-holders it
+// lies flat, where no grasp can take it, and that step has no contact.
+class HolderRealPlanTest : public SharedAssemblyTest {};
+
+TEST_P(HolderRealPlanTest, ThePanelWaitsInAHolderUnlessHoldersAreRefused) {
+  const testing::TempDir dir;
+  const nlohmann::json plan = PlanAndVerify(folder(), dir.path() / "held");
+  const auto status_of = [](const nlohmann::json& p, const std::string& id) {
+    for (const nlohmann::json& part : p["assembly"]["parts"]) {
+      if (part["id"] == id) return part.value("resting_status", std::string("?"));
+    }
+    return std::string("missing");
+  };
+  EXPECT_EQ(status_of(plan, "5"), "in a holder");
+  for (const nlohmann::json& part : plan["assembly"]["parts"]) {
+    if (part["id"] != "5") {
+      EXPECT_NE(part["resting_status"], "in a holder") << part["id"];
+    }
+  }
+  const CommandResult refused = RunCommand(Assemble("plan " + folder().string() + " -o " +
+                                                    (dir.path() / "refused").string() +
+                                                    " --no-holders"));
+  EXPECT_EQ(refused.exit_code, 1) << refused.out << refused.err;
+  EXPECT_NE(refused.out.find("part 5: no stable hull face leaves a grasp"), std::string::npos)
+      << refused.out;
+  std::ifstream in(dir.path() / "refused" / "plan.json");
+  EXPECT_EQ(status_of(nlohmann::json::parse(in), "5"), "computed");
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, HolderRealPlanTest,
+                         ::testing::Values("ikea_furniture/bookcase_billy_0190"), FolderTestName);
+
 }  // namespace
 }  // namespace assemble

@@ -53,6 +53,7 @@ Runner AddPlanCommand(CLI::App& app) {
     ContactArgs contact;
     bool snapshots = false;
     bool no_contact_check = false;
+    bool no_holders = false;
     std::string sequencer = "physics";
     std::string model;
     LoadArgs load;
@@ -78,6 +79,9 @@ Runner AddPlanCommand(CLI::App& app) {
                 "Also write OUTDIR/step_NN.png per step (headless Chromium)");
   cmd->add_flag("--no-contact-check", args->no_contact_check,
                 "Do not require a feasible contact for each removal while sequencing");
+  cmd->add_flag("--no-holders", args->no_holders,
+                "Never rest a part in a holder (a rack or slot, not modelled) when no placement "
+                "that stands by itself leaves a grasp; it lies on its most stable face instead");
   cmd->add_option("--sequencer", args->sequencer,
                   "physics (default), past (the PAST network's order) or past-verified (PAST's "
                   "most probable part that the removal oracle confirms, each step)")
@@ -110,6 +114,7 @@ Runner AddPlanCommand(CLI::App& app) {
     // The gripper file's mu stands unless --mu is given (it used to be overwritten by 0.2).
     options.contact = ToContactOptions(args->contact, args->seed);
     options.motion.time_budget_s = args->motion_time;
+    options.resting.holder_fallback = !args->no_holders;
     disassembly::PlannerOptions planner;
     planner.time_limit_s = args->time_limit;
     planner.show_progress = true;

@@ -110,10 +110,11 @@ struct PhysicsRemovalOracle::Model {
     return false;
   }
   std::vector<PartData> parts;
-  // Per part and push axis (index part * kMaxPushAxes + axis): whether the part is a solid of
-  // revolution about that axis through its centre of mass (1), not (0), or not known yet (-1).
-  // Filled on first use by any thread (each entry is a pure function of the part).
-  static constexpr std::size_t kMaxPushAxes = 6;
+  // Per part and push axis line (index part * kAxisLines + push axis / 2: the push axes are
+  // ± pairs, e then -e): whether the part is a solid of revolution about that line through its
+  // centre of mass (1), not (0), or not known yet (-1). Filled on first use by any thread (each
+  // entry is a pure function of the part).
+  static constexpr std::size_t kAxisLines = 3;
   std::unique_ptr<std::atomic<std::int8_t>[]> revolves;
   std::vector<std::vector<double>> initial_overlap;  // [a][b], symmetric
   mutable physics::ContactSampleCache sample_cache;  // the pushes' contact samples, per part
@@ -215,7 +216,7 @@ struct PhysicsRemovalOracle::Model {
           allowance = std::min(allowance, std::max(0.0, -phi));
           if (-phi - allowance - allowed > 0) return t;
         }
-        step = std::max(min_step, phi);
+        step = phi;
       }
       first = false;
       if (t >= t_out) return std::numeric_limits<double>::infinity();
@@ -344,8 +345,8 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
   m.tolerance = options.penetration_tolerance_relative * m.diagonal;
   m.clearance = options.clearance_relative * m.diagonal;
   m.parts.resize(n);
-  m.revolves = std::make_unique<std::atomic<std::int8_t>[]>(n * Model::kMaxPushAxes);
-  for (std::size_t j = 0; j < n * Model::kMaxPushAxes; ++j) m.revolves[j] = -1;
+  m.revolves = std::make_unique<std::atomic<std::int8_t>[]>(n * Model::kAxisLines);
+  for (std::size_t j = 0; j < n * Model::kAxisLines; ++j) m.revolves[j] = -1;
   // Each part's set-up is dominated by its signed distance field, whose build time grows with the
   // surface area in voxels and the triangle count (measured: ~0.8 µs per band voxel, ~18 µs per
   // triangle). The parts are taken longest first from a shared counter (longest-processing-time
@@ -554,7 +555,7 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   // simulator sees it at (a thread moves it by its depth: the M16 nut's and bolt's by more than
   // the field's 2-voxel band).
   const auto revolves_about = [&](std::size_t k) {
-    std::atomic<std::int8_t>& known = m.revolves[part * Model::kMaxPushAxes + k];
+    std::atomic<std::int8_t>& known = m.revolves[part * Model::kAxisLines + k / 2];
     if (known.load() < 0) {
       const geometry::SignedDistanceField& sdf = m.assembly->geometry(part).sdf();
       const double deviation =
@@ -567,7 +568,7 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   for (const auto& [asymmetry, k] : by_symmetry) {
     const Eigen::Vector3d& e = axes[k];
     const Eigen::Vector3d e_P = X_WP.linear().transpose() * e;
-    if (k < Model::kMaxPushAxes && revolves_about(k)) continue;
+    if (k / 2 < Model::kAxisLines && revolves_about(k)) continue;
     const double moment = e_P.dot(mass.inertia * e_P);
     for (double s : {1.0, -1.0}) {
       pushes.push_back({mass.volume * e, s * moment * (2 * M_PI / pitch) * e});

@@ -83,7 +83,8 @@ double PenetrationTracker::OneWay(const PenetrationBody& m, const Eigen::Isometr
   double deepest = 0;
   for (std::size_t k = 0; k < m.probes.size(); ++k) {
     const Eigen::Vector3d p = X_FM * m.probes[k];
-    if (memory.budget[k] >= 0 && (p - memory.at[k]).squaredNorm() < memory.budget[k] * memory.budget[k]) {
+    const double budget = memory.budget[k];
+    if (budget >= 0 && (p - memory.at[k]).squaredNorm() < budget * budget) {
       ++skipped_;
       continue;
     }

@@ -972,7 +972,8 @@ PushResult SimulatePush(const geometry::PartGeometry& moving, const Eigen::Isome
   double window_rotation_start = 0;
   // A screw push's window is a quarter of that: the headway it needs is per turn turned, so a
   // quarter turn of a thread makes a quarter of it, and a part spinning in place on an axle (a
-  // generated bearing or pulley on its shaft) is stopped four times sooner.
+  // gear on its shaft; the oracle does not screw solids of revolution about their axis at all)
+  // is stopped four times sooner.
   const int window_steps =
       torque_norm > 0 ? std::max(options.stall_steps, turn_steps / 4) : turn_steps;
 

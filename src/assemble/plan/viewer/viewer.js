@@ -14,6 +14,13 @@
     table: 0x3a4047,
     holder: 0x9c8052,
   };
+  // The panel's words for a part's resting_status (others: 'on the table').
+  const RESTS = {
+    'in a holder': 'in a holder (rack or slot, not modelled): alone it tips over',
+    'marginally stable': 'on the table, marginally stable',
+    'no stable face': 'on the table, not stable alone',
+    'outside workspace': 'on the table, beyond the workspace radius',
+  };
 
   function fail(message) {
     const box = document.getElementById('error');
@@ -166,7 +173,7 @@
       if (!document.getElementById('holder-key')) {
         const key = document.createElement('span');
         key.id = 'holder-key';
-        key.style.background = '#9c8052';
+        key.style.background = '#' + COLORS.holder.toString(16).padStart(6, '0');
         const legend = document.getElementById('legend');
         legend.appendChild(key);
         legend.appendChild(document.createTextNode('holder'));
@@ -307,11 +314,7 @@
         label('path-label', step.path.length + ' poses, length ' + fmt(step.path_length) + ' ' +
               (plan.units || ''));
         const info = partById[step.part] || {};
-        const rests = { 'in a holder': 'in a holder (rack or slot, not modelled): alone it tips over',
-                        'marginally stable': 'on the table, marginally stable',
-                        'no stable face': 'on the table, not stable alone',
-                        'outside workspace': 'on the table, beyond the workspace radius' };
-        label('rest-label', rests[info.resting_status] || 'on the table');
+        label('rest-label', RESTS[info.resting_status] || 'on the table');
       }
       slider.value = String(current);
       document.getElementById('step-count').textContent = current + ' / ' + stepCount;

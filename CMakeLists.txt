@@ -39,6 +39,8 @@ find_package(fcl 0.7 REQUIRED)
 find_package(assimp REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(Qhull REQUIRED)
+# Mesh simplification before voxelising (edge collapses under a quadric error bound).
+find_package(meshoptimizer REQUIRED)
 # NLopt's C library config (cmake/nlopt) gives NLopt::nlopt; nlopt.hpp is header-only over it. Its
 # second config folder (cmake/nlopt_cxx) holds a file of the same name: do not point CMake there.
 find_package(NLopt REQUIRED)

@@ -3,6 +3,7 @@
 # bench_geometry: Google Benchmark micro-benchmarks on generated shapes.
 # bench_plan: the whole plan per real assembly (complete steps, time per level, memory, check).
 # bench_generate: procedural blueprints per family, generation time and the planner's enumeration on them.
+# bench_sdf: signed distance fields of the real parts, from every triangle and from the simplified mesh.
 # bench_motion: the motion level per real assembly (motions found, RRT time per part, path lengths).
 cmake_path(ABSOLUTE_PATH ASSEMBLE_ASSEMBLIES_DIR NORMALIZE OUTPUT_VARIABLE _assemble_assemblies_dir)
 
@@ -63,6 +64,7 @@ if(ASSEMBLE_BUILD_TESTS)
   set_tests_properties(bench_dataset_smoke PROPERTIES LABELS bench)
   add_test(NAME bench_geometry_smoke COMMAND bench_geometry --benchmark_min_time=0.01)
   add_test(NAME bench_load_smoke COMMAND bench_load ${PROJECT_SOURCE_DIR}/examples/beam)
+  add_test(NAME bench_sdf_smoke COMMAND bench_sdf ${PROJECT_SOURCE_DIR}/examples/beam)
   add_test(NAME bench_disassembly_smoke COMMAND bench_disassembly --time-limit 60
            ${PROJECT_SOURCE_DIR}/examples/beam)
   add_test(NAME bench_contact_smoke COMMAND bench_contact --time-limit 60
@@ -81,7 +83,7 @@ if(ASSEMBLE_BUILD_TESTS)
   set_tests_properties(bench_plan_bad_command_line bench_motion_bad_row_value PROPERTIES
                        LABELS bench)
   set_tests_properties(bench_motion_smoke bench_plan_smoke bench_generate_smoke PROPERTIES LABELS bench)
-  set_tests_properties(bench_geometry_smoke bench_load_smoke bench_disassembly_smoke
+  set_tests_properties(bench_geometry_smoke bench_load_smoke bench_sdf_smoke bench_disassembly_smoke
                        bench_contact_smoke PROPERTIES LABELS bench)
 endif()
 
@@ -99,3 +101,7 @@ if(ASSEMBLE_BUILD_LEARN)
     set_tests_properties(bench_learn_smoke PROPERTIES LABELS bench ENVIRONMENT OMP_NUM_THREADS=1)
   endif()
 endif()
+
+add_executable(bench_sdf bench_sdf.cc)
+target_link_libraries(bench_sdf PRIVATE assemble::io assemble_bench_util TBB::tbb assemble_build_flags)
+target_compile_definitions(bench_sdf PRIVATE ASSEMBLE_ASSEMBLIES_DIR="${_assemble_assemblies_dir}")

@@ -14,6 +14,7 @@ packages=(
   libboost-dev                        # header-only Boost.Geometry (2-D hulls for the ε bound)
   libnlopt-cxx-dev                    # SLSQP for push forces (pulls libnlopt-dev: NLopt::nlopt)
   libopenvdb-dev libboost-iostreams-dev  # signed distance fields (OpenVDB's Find module needs Boost.Iostreams)
+  libmeshoptimizer-dev                # simplifies finely tessellated meshes before voxelising
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev  # motion planning (OMPL_LIBRARIES names these Boost libraries)
   libjs-three                         # three.js r111, copied next to the plan viewer page
   libocct-foundation-dev libocct-modeling-data-dev libocct-modeling-algorithms-dev

@@ -1,9 +1,14 @@
 #include "assemble/geometry/sdf.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "assemble/common/error.h"
 #include "assemble/common/rng.h"
 #include "assemble/geometry/primitives.h"
 
@@ -134,6 +139,87 @@ TEST(SdfTest, RealHoleIsRepairedAndWarned) {
   ASSERT_EQ(warnings.size(), 1u);
   EXPECT_NE(warnings[0].find("filled 1 boundary loops"), std::string::npos);
   EXPECT_LT(SignedDistanceField::Query(*field).Distance({0, 0, 0.5}), -0.4);
+}
+
+// Splits every triangle into four at its edge midpoints, `levels` times; shared edges share their
+// midpoint, so a closed mesh stays closed.
+TriangleMesh Subdivide(TriangleMesh mesh, int levels) {
+  for (int level = 0; level < levels; ++level) {
+    std::map<std::pair<int, int>, int> midpoints;
+    auto midpoint = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      const auto [it, inserted] = midpoints.try_emplace(key, static_cast<int>(mesh.vertices.size()));
+      if (inserted) mesh.vertices.push_back(0.5 * (mesh.vertices[a] + mesh.vertices[b]));
+      return it->second;
+    };
+    std::vector<Eigen::Vector3i> faces;
+    for (const Eigen::Vector3i& f : mesh.faces) {
+      const int ab = midpoint(f[0], f[1]), bc = midpoint(f[1], f[2]), ca = midpoint(f[2], f[0]);
+      faces.emplace_back(f[0], ab, ca);
+      faces.emplace_back(ab, f[1], bc);
+      faces.emplace_back(ca, bc, f[2]);
+      faces.emplace_back(ab, bc, ca);
+    }
+    mesh.faces = std::move(faces);
+  }
+  return mesh;
+}
+
+TEST(SdfTest, AFinelyTessellatedMeshIsVoxelisedFromFewerTriangles) {
+  const Eigen::Vector3d size(2, 1, 0.5);
+  const TriangleMesh box = Subdivide(MakeBox(size), 5);  // 12 288 coplanar slivers
+  SdfOptions options;
+  options.voxel_size = 0.02;
+  const auto field = SignedDistanceField::Build(box, options, nullptr);
+  EXPECT_TRUE(field->sign_reliable());
+  EXPECT_LT(field->voxelised_triangles(), box.faces.size() / 10);
+  const SignedDistanceField::Query query(*field);
+  Rng rng(5);
+  int checked = 0;
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector3d p(rng.Uniform(-1.1, 1.1), rng.Uniform(-0.6, 0.6), rng.Uniform(-0.3, 0.3));
+    const double exact = BoxSdf(p, size / 2);
+    if (std::abs(exact) > field->exterior_band() - options.voxel_size) continue;
+    ++checked;
+    EXPECT_NEAR(query.Distance(p), exact, 0.5 * options.voxel_size) << p.transpose();
+  }
+  EXPECT_GT(checked, 200);
+  // Coarser than a tenth of a triangle per voxel² of surface: voxelised as it is.
+  const TriangleMesh coarse = Subdivide(MakeBox(size), 2);  // 192 triangles, 0.011 per voxel²
+  EXPECT_EQ(SignedDistanceField::Build(coarse, options, nullptr)->voxelised_triangles(),
+            coarse.faces.size());
+}
+
+TEST(SdfTest, SimplificationMovesACurvedFieldByAFractionOfAVoxel) {
+  // 2048 sides, 3 mm apart at radius 1: far finer than the 20 mm voxel.
+  const TriangleMesh cylinder = MakeCylinder(1.0, 2.0, 2048);
+  SdfOptions full_options;
+  full_options.voxel_size = 0.02;
+  full_options.simplify_error_voxels = 0;
+  SdfOptions options = full_options;
+  options.simplify_error_voxels = 0.02;
+  const auto full = SignedDistanceField::Build(cylinder, full_options, nullptr);
+  const auto simplified = SignedDistanceField::Build(cylinder, options, nullptr);
+  EXPECT_EQ(full->voxelised_triangles(), cylinder.faces.size());
+  EXPECT_LT(simplified->voxelised_triangles(), cylinder.faces.size() / 4);
+  EXPECT_TRUE(simplified->sign_reliable());
+  const SignedDistanceField::Query a(*full), b(*simplified);
+  for (double angle = 0; angle < 6.28; angle += 0.05) {
+    for (const double r : {0.99, 0.995, 1.0, 1.005, 1.01}) {
+      for (const double z : {-0.5, 0.0, 0.7}) {
+        const Eigen::Vector3d p(r * std::cos(angle), r * std::sin(angle), z);
+        EXPECT_NEAR(b.Distance(p), a.Distance(p), 0.1 * options.voxel_size) << p.transpose();
+        EXPECT_NEAR(b.Distance(p), r - 1.0, 0.25 * options.voxel_size) << p.transpose();
+      }
+    }
+  }
+}
+
+TEST(SdfTest, BadOptionsAreRefused) {
+  SdfOptions options;
+  options.simplify_error_voxels = -1;
+  EXPECT_THROW(SignedDistanceField::Build(MakeBox({1, 1, 1}), options, nullptr),
+               PreconditionError);
 }
 
 TEST(SdfTest, QueriesAreIndependentPerThread) {

@@ -164,10 +164,12 @@ struct PhysicsRemovalOracle::Model {
   // modelled, be tested at all without letting it slide through the threads: every other
   // sample, and every crest once it moves, is held to the tolerance.
   //
-  // Conservative advancement along the sample's own line: a sample at distance φ can move φ
-  // without entering (the field is 1-Lipschitz), one beyond the field's band can move its
-  // distance to the field's box, and one touching moves by `min_step` and is checked again, so
-  // sliding along a face is allowed within the tolerance. Each sample marches alone, so the
+  // Conservative advancement along the sample's own line: a sample at distance φ can move
+  // φ + allowance + allowed before it could be deeper than it may be (the field is 1-Lipschitz),
+  // one beyond the field's band can move its distance to the field's box, and one at its limit
+  // moves by `min_step` and is checked again, so sliding along a face is allowed within the
+  // tolerance. (Stepping only φ, as before, took twice the lookups: 8.8 M → 4.2 M on Fabrica's
+  // plumber's block, where samples slide along bores.) Each sample marches alone, so the
   // few in contact take the small steps and the rest a handful of long ones (a sweep used to
   // step every sample by the smallest distance of all).
   static double SampleMarch(const SignedDistanceField::Query& query,
@@ -216,7 +218,7 @@ struct PhysicsRemovalOracle::Model {
           allowance = std::min(allowance, std::max(0.0, -phi));
           if (-phi - allowance - allowed > 0) return t;
         }
-        step = phi;
+        step = phi + allowance + allowed;
       }
       first = false;
       if (t >= t_out) return std::numeric_limits<double>::infinity();
@@ -349,7 +351,8 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
   for (std::size_t j = 0; j < n * Model::kAxisLines; ++j) m.revolves[j] = -1;
   // Each part's set-up is dominated by its signed distance field, whose build time grows with the
   // surface area in voxels and the triangle count (measured: ~0.8 µs per band voxel, ~18 µs per
-  // triangle). The parts are taken longest first from a shared counter (longest-processing-time
+  // triangle; the count before SdfOptions' simplification, so dense meshes are overestimated,
+  // which only moves them earlier). The parts are taken longest first from a shared counter (longest-processing-time
   // scheduling), so the last part to start is a short one and no core idles waiting on a long one.
   // A part that may be a moved copy of another (PartGeometry::copy_of) usually shares that part's
   // field and costs its samples only, so such parts go last, when their sources are being built.

@@ -15,4 +15,4 @@ assemble_add_module(geometry
     triangle_mesh.cc
     winding_number.cc
   PUBLIC_DEPS assemble::common Eigen3::Eigen
-  PRIVATE_DEPS fcl OpenVDB::openvdb TBB::tbb Qhull::qhull_r)
+  PRIVATE_DEPS fcl OpenVDB::openvdb meshoptimizer::meshoptimizer TBB::tbb Qhull::qhull_r)

@@ -9,6 +9,7 @@
 
 #include "assemble/common/error.h"
 #include "assemble/common/log.h"
+#include "assemble/common/timer.h"
 #include "assemble/geometry/congruence.h"
 
 namespace assemble::geometry {
@@ -112,8 +113,14 @@ const SignedDistanceField& PartGeometry::sdf() const {
                  part_.id, copy_of_->part().id);
     }
     Isolated([this] {
+      const Stopwatch clock;
       cache_->sdf = SignedDistanceField::Build(part_.mesh, SdfOptions{}, &cache_->sdf_warnings);
       cache_->AddWarnings(cache_->sdf_warnings);
+      log::Debug("part {}: signed distance field of {} triangles (voxelised from {}), {} active voxels, in "
+                 "{:.0f} ms",
+                 part_.id, part_.mesh.faces.size(), cache_->sdf->voxelised_triangles(),
+                 cache_->sdf->active_voxels(),
+                 clock.ElapsedMs());
     });
   });
   return *cache_->sdf;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <mutex>
 
+#include <meshoptimizer.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/MeshToVolume.h>
 
@@ -30,26 +31,58 @@ void InitializeOpenVdb() {
   std::call_once(once, [] { openvdb::initialize(); });
 }
 
-openvdb::FloatGrid::Ptr MeshToSdf(const TriangleMesh& mesh, double voxel, float exterior_voxels,
+// The mesh as OpenVDB's voxeliser takes it, simplified with at most `max_error` (mesh units) when
+// that is positive. Simplification is meshoptimizer's (quadric edge collapse); borders of an open
+// mesh are locked so its holes, which the sign test and FillHoles look at, stay as they are.
+struct VoxelInput {
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> triangles;
+};
+
+VoxelInput MakeVoxelInput(const TriangleMesh& mesh, double max_error) {
+  VoxelInput input;
+  input.points.reserve(mesh.vertices.size());
+  for (const Eigen::Vector3d& v : mesh.vertices) {
+    input.points.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()),
+                              static_cast<float>(v.z()));
+  }
+  std::vector<unsigned int> indices;
+  indices.reserve(3 * mesh.faces.size());
+  for (const Eigen::Vector3i& f : mesh.faces) {
+    for (int k = 0; k < 3; ++k) indices.push_back(static_cast<unsigned int>(f[k]));
+  }
+  if (max_error > 0 && !indices.empty()) {
+    static_assert(sizeof(openvdb::Vec3s) == 3 * sizeof(float));
+    const float* positions = &input.points[0][0];
+    const float scale =
+        meshopt_simplifyScale(positions, input.points.size(), sizeof(openvdb::Vec3s));
+    if (scale > 0) {
+      std::vector<unsigned int> kept(indices.size());
+      const std::size_t count = meshopt_simplify(
+          kept.data(), indices.data(), indices.size(), positions, input.points.size(),
+          sizeof(openvdb::Vec3s), /*target_index_count=*/0, static_cast<float>(max_error / scale),
+          meshopt_SimplifyLockBorder, /*result_error=*/nullptr);
+      if (count > 0) {
+        kept.resize(count);
+        indices = std::move(kept);
+      }
+    }
+  }
+  input.triangles.reserve(indices.size() / 3);
+  for (std::size_t k = 0; k + 2 < indices.size(); k += 3) {
+    input.triangles.emplace_back(indices[k], indices[k + 1], indices[k + 2]);
+  }
+  return input;
+}
+
+openvdb::FloatGrid::Ptr MeshToSdf(const VoxelInput& input, double voxel, float exterior_voxels,
                                   float interior_voxels) {
   InitializeOpenVdb();
-  std::vector<openvdb::Vec3s> points;
-  points.reserve(mesh.vertices.size());
-  for (const Eigen::Vector3d& v : mesh.vertices) {
-    points.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()),
-                        static_cast<float>(v.z()));
-  }
-  std::vector<openvdb::Vec3I> triangles;
-  triangles.reserve(mesh.faces.size());
-  for (const Eigen::Vector3i& f : mesh.faces) {
-    triangles.emplace_back(static_cast<openvdb::Index32>(f[0]), static_cast<openvdb::Index32>(f[1]),
-                           static_cast<openvdb::Index32>(f[2]));
-  }
   const std::vector<openvdb::Vec4I> quads;
   const openvdb::math::Transform::Ptr transform =
       openvdb::math::Transform::createLinearTransform(voxel);
   return openvdb::tools::meshToSignedDistanceField<openvdb::FloatGrid>(
-      *transform, points, triangles, quads, exterior_voxels, interior_voxels);
+      *transform, input.points, input.triangles, quads, exterior_voxels, interior_voxels);
 }
 
 // Fraction of test points where the field's sign disagrees with the generalised winding number,
@@ -81,9 +114,12 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
   ASSEMBLE_THROW_UNLESS(!mesh.empty() && mesh.Diagonal() > 0,
                         "SignedDistanceField::Build: the mesh is empty");
   ASSEMBLE_THROW_UNLESS(options.voxel_size >= 0 && options.resolution > 0 &&
-                            options.exterior_band_voxels >= 1,
-                        "SignedDistanceField::Build: bad options (voxel {}, resolution {}, band {})",
-                        options.voxel_size, options.resolution, options.exterior_band_voxels);
+                            options.exterior_band_voxels >= 1 &&
+                            options.simplify_error_voxels >= 0,
+                        "SignedDistanceField::Build: bad options (voxel {}, resolution {}, band {}, "
+                        "simplification error {})",
+                        options.voxel_size, options.resolution, options.exterior_band_voxels,
+                        options.simplify_error_voxels);
   const double diagonal = mesh.Diagonal();
   const double voxel = options.voxel_size > 0 ? options.voxel_size : diagonal / options.resolution;
   const double interior_voxels =
@@ -95,14 +131,33 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
   field->interior_band_ = interior_voxels * voxel;
   auto grid = std::make_shared<Grid>();
   field->grid_ = grid;
-  grid->grid = MeshToSdf(mesh, voxel, static_cast<float>(options.exterior_band_voxels),
-                         static_cast<float>(interior_voxels));
-  if (SignMismatchFraction(mesh, *field) > 0.1) {
+  const auto exterior = static_cast<float>(options.exterior_band_voxels);
+  const auto interior = static_cast<float>(interior_voxels);
+  const double density =
+      static_cast<double>(mesh.faces.size()) * voxel * voxel / std::max(mesh.SurfaceArea(), 1e-300);
+  const double max_error = density >= options.simplify_min_triangles_per_voxel2
+                               ? options.simplify_error_voxels * voxel
+                               : 0.0;
+  VoxelInput input = MakeVoxelInput(mesh, max_error);
+  grid->grid = MeshToSdf(input, voxel, exterior, interior);
+  field->voxelised_triangles_ = input.triangles.size();
+  // The sign is always tested against the mesh as given. Should the simplified mesh have failed
+  // it where the full one would not, the full one is voxelised before any holes are filled.
+  double mismatch = SignMismatchFraction(mesh, *field);
+  if (mismatch > 0.1 && input.triangles.size() < mesh.faces.size()) {
+    input = MakeVoxelInput(mesh, 0);
+    grid->grid = MeshToSdf(input, voxel, exterior, interior);
+    field->voxelised_triangles_ = input.triangles.size();
+    mismatch = SignMismatchFraction(mesh, *field);
+  }
+  if (mismatch > 0.1) {
     std::size_t loops = 0;
     const TriangleMesh repaired = FillHoles(mesh, &loops);
     auto keep = std::move(grid->grid);
-    grid->grid = MeshToSdf(repaired, voxel, static_cast<float>(options.exterior_band_voxels),
-                           static_cast<float>(interior_voxels));
+    const VoxelInput repaired_input = MakeVoxelInput(repaired, max_error);
+    grid->grid = MeshToSdf(repaired_input, voxel, exterior, interior);
+    const std::size_t kept_triangles = field->voxelised_triangles_;
+    field->voxelised_triangles_ = repaired_input.triangles.size();
     if (loops > 0 && SignMismatchFraction(mesh, *field) <= 0.1) {
       field->repaired_ = true;
       if (warnings) {
@@ -113,6 +168,7 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
       }
     } else {
       grid->grid = std::move(keep);
+      field->voxelised_triangles_ = kept_triangles;
       field->sign_reliable_ = false;
       if (warnings) {
         warnings->push_back(

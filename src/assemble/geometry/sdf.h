@@ -25,6 +25,20 @@ struct SdfOptions {
   /// Band inside the surface, as a fraction of the diagonal (at least 2 voxels): the deepest
   /// penetration the field measures exactly; deeper points read as the band's edge (still < 0).
   double interior_band_relative = 0;
+  /// Before voxelising, a finely tessellated mesh is simplified (meshoptimizer's edge collapses
+  /// under a quadric error bound, topology and open borders kept) with at most this error, in
+  /// voxels; 0 keeps every triangle. OpenVDB's build time grows with the triangle count, and CAD
+  /// exports are often tessellated far finer than a voxel: at 0.02 voxel the 24k-triangle 8 mm
+  /// peg voxelises from 700 triangles, 3.3x faster, and its field moves by at most 0.07 voxel
+  /// within half a voxel of the surface (bench_sdf; the fields' own largest |φ| on the surface is
+  /// 0.2 to 1.3 voxel on the real parts, since trilinear interpolation rounds edges).
+  double simplify_error_voxels = 0.02;
+  /// Only meshes with at least this many triangles per voxel² of surface are simplified. Coarser
+  /// meshes gain nothing measurable (their build time is in the band's voxels), and the quadric
+  /// bound is not a distance bound: on two IKEA panels of 0.03 to 0.05 triangles per voxel², the
+  /// simplified fields moved by 0.65 and 0.8 voxel at a feature. Above 0.1 the real parts moved by
+  /// at most 0.29 voxel (the Factory bolt's thread) and mostly under 0.12.
+  double simplify_min_triangles_per_voxel2 = 0.1;
 };
 
 /// Result of a signed-distance lookup: distance (positive outside, negative inside) and its
@@ -40,7 +54,7 @@ struct SdfSample {
 /// Query (it holds an OpenVDB accessor cache).
 class SignedDistanceField {
  public:
-  /// Builds the field. If the sign test against the generalised winding number fails (a mesh with
+  /// Builds the field (from the mesh simplified as `options` says). If the sign test against the generalised winding number fails (a mesh with
   /// a real hole reads inside as outside), fills the mesh's holes and builds again; if that also
   /// fails the field is kept with `sign_reliable() == false` and a warning. Warnings are appended
   /// to `warnings`. Throws PreconditionError for an empty mesh.
@@ -63,6 +77,8 @@ class SignedDistanceField {
   bool sign_reliable() const { return sign_reliable_; }
   bool repaired() const { return repaired_; }
   std::size_t active_voxels() const;
+  /// Triangles the field was voxelised from (fewer than the mesh's after simplification).
+  std::size_t voxelised_triangles() const { return voxelised_triangles_; }
   std::size_t memory_bytes() const;  ///< of the grid, which moved copies share
   /// True for a field made by Moved (it shares another's grid).
   bool moved() const { return moved_; }
@@ -97,6 +113,7 @@ class SignedDistanceField {
   double interior_band_ = 0;
   bool sign_reliable_ = true;
   bool repaired_ = false;
+  std::size_t voxelised_triangles_ = 0;
 
   friend VolumeMoments VoxelVolumeMoments(const SignedDistanceField& field);
 };

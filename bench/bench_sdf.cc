@@ -105,8 +105,8 @@ int Main(int argc, char** argv) {
       result = 2;
     }
   }
-  std::printf("| **all** | %zu parts | | | | %.0f | %.0f | %.1fx | %.3f (worst) | |\n", totals.parts,
-              totals.full_ms, totals.simplified_ms,
+  std::printf("| **all** | %zu parts | | | | %.0f | %.0f | %.1fx | %.3f (worst) | |\n",
+              totals.parts, totals.full_ms, totals.simplified_ms,
               totals.full_ms / std::max(totals.simplified_ms, 1e-3), totals.worst_change);
   return result;
 }

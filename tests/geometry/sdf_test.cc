@@ -148,7 +148,8 @@ TriangleMesh Subdivide(TriangleMesh mesh, int levels) {
     std::map<std::pair<int, int>, int> midpoints;
     auto midpoint = [&](int a, int b) {
       const auto key = std::minmax(a, b);
-      const auto [it, inserted] = midpoints.try_emplace(key, static_cast<int>(mesh.vertices.size()));
+      const auto next = static_cast<int>(mesh.vertices.size());
+      const auto [it, inserted] = midpoints.try_emplace(key, next);
       if (inserted) mesh.vertices.push_back(0.5 * (mesh.vertices[a] + mesh.vertices[b]));
       return it->second;
     };

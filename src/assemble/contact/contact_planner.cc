@@ -13,7 +13,6 @@
 #include "assemble/common/timer.h"
 #include "assemble/contact/push.h"
 #include "assemble/geometry/collision.h"
-#include "assemble/geometry/convex_hull.h"
 #include "assemble/geometry/primitives.h"
 #include "assemble/geometry/sampling.h"
 
@@ -236,7 +235,7 @@ PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gri
   frame_ = ComputePartFrameData(mesh, mass.center_of_mass);
   for (const Eigen::Vector3d& v : mesh.vertices)
     origin_radius_ = std::max(origin_radius_, v.norm());
-  hull_vertices_ = geometry::ConvexHull(mesh.vertices).vertices;
+  hull_vertices_ = part.convex_hull().vertices;
   if (hull_vertices_.empty()) hull_vertices_ = mesh.vertices;  // flat: every vertex is extreme
   samples_ = geometry::SampleSurfaceEven(mesh, options.samples, options.seed);
   // Pairs closer than half the mean sample spacing at both ends are the same grasp.

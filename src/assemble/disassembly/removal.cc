@@ -16,7 +16,6 @@
 #include "assemble/common/log.h"
 #include "assemble/common/timer.h"
 #include "assemble/geometry/collision.h"
-#include "assemble/geometry/convex_hull.h"
 #include "assemble/geometry/mesh_penetration.h"
 #include "assemble/geometry/penetration.h"
 #include "assemble/geometry/sampling.h"
@@ -352,8 +351,8 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
   // Each part's set-up is dominated by its signed distance field, whose build time grows with the
   // surface area in voxels and the triangle count (measured: ~0.8 µs per band voxel, ~18 µs per
   // triangle; the count before SdfOptions' simplification, so dense meshes are overestimated,
-  // which only moves them earlier). The parts are taken longest first from a shared counter (longest-processing-time
-  // scheduling), so the last part to start is a short one and no core idles waiting on a long one.
+  // which only moves them earlier). The parts are taken longest first from a shared counter
+  // (longest-processing-time scheduling), so the last part to start is a short one and no core idles waiting on a long one.
   // A part that may be a moved copy of another (PartGeometry::copy_of) usually shares that part's
   // field and costs its samples only, so such parts go last, when their sources are being built.
   std::vector<std::size_t> order(n);
@@ -388,7 +387,7 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
     pd.bounds_P = part.mesh.Bounds();
     pd.bounds_W = geometry::TransformedBox(pd.bounds_P, part.X_WP);
     pd.tolerance = std::max(m.tolerance, 0.5 * g.sdf().voxel_size());
-    pd.hull = geometry::ConvexHull(part.mesh.vertices).vertices;
+    pd.hull = g.convex_hull().vertices;
     if (pd.hull.empty()) pd.hull = part.mesh.vertices;
     g.collision_mesh();
   });

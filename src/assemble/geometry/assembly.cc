@@ -11,6 +11,7 @@
 #include "assemble/common/log.h"
 #include "assemble/common/timer.h"
 #include "assemble/geometry/congruence.h"
+#include "assemble/geometry/convex_hull.h"
 
 namespace assemble::geometry {
 
@@ -53,7 +54,8 @@ void Isolated(F&& build) {
 }  // namespace
 
 struct PartGeometry::Cache {
-  std::once_flag mass_once, collision_once, sdf_once, samples_once;
+  std::once_flag mass_once, collision_once, sdf_once, samples_once, hull_once;
+  TriangleMesh hull;
   MassProperties mass;
   std::unique_ptr<CollisionMesh> collision;
   std::shared_ptr<const SignedDistanceField> sdf;
@@ -116,14 +118,19 @@ const SignedDistanceField& PartGeometry::sdf() const {
       const Stopwatch clock;
       cache_->sdf = SignedDistanceField::Build(part_.mesh, SdfOptions{}, &cache_->sdf_warnings);
       cache_->AddWarnings(cache_->sdf_warnings);
-      log::Debug("part {}: signed distance field of {} triangles (voxelised from {}), {} active voxels, in "
-                 "{:.0f} ms",
+      log::Debug("part {}: signed distance field of {} triangles (voxelised from {}), {} active "
+                 "voxels, in {:.0f} ms",
                  part_.id, part_.mesh.faces.size(), cache_->sdf->voxelised_triangles(),
                  cache_->sdf->active_voxels(),
                  clock.ElapsedMs());
     });
   });
   return *cache_->sdf;
+}
+
+const TriangleMesh& PartGeometry::convex_hull() const {
+  std::call_once(cache_->hull_once, [this] { cache_->hull = ConvexHull(part_.mesh.vertices); });
+  return cache_->hull;
 }
 
 const SurfaceSamples& PartGeometry::samples() const {

@@ -54,6 +54,10 @@ class PartGeometry {
   /// The signed distance field at the default SdfOptions. A moved copy's is its source's, moved
   /// (SignedDistanceField::Moved): one grid serves every copy of a mesh.
   const SignedDistanceField& sdf() const;
+  /// The convex hull of the mesh's vertices (Qhull), in the part frame; empty for a flat or
+  /// degenerate part. Built once: the sequence, motion and contact levels each need it, and
+  /// computing it per caller cost 9 % of the IndustReal gears' plan.
+  const TriangleMesh& convex_hull() const;
   /// 1024 evenly spread surface samples (seed 0), in the part frame.
   const SurfaceSamples& samples() const;
   /// `count` area-uniform surface points for `seed` (SampleSurfaceUniform), in the part frame.

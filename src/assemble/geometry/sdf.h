@@ -54,10 +54,11 @@ struct SdfSample {
 /// Query (it holds an OpenVDB accessor cache).
 class SignedDistanceField {
  public:
-  /// Builds the field (from the mesh simplified as `options` says). If the sign test against the generalised winding number fails (a mesh with
-  /// a real hole reads inside as outside), fills the mesh's holes and builds again; if that also
-  /// fails the field is kept with `sign_reliable() == false` and a warning. Warnings are appended
-  /// to `warnings`. Throws PreconditionError for an empty mesh.
+  /// Builds the field (from the mesh simplified as `options` says). If the sign test against the
+  /// generalised winding number fails (a mesh with a real hole reads inside as outside), fills
+  /// the mesh's holes and builds again; if that also fails the field is kept with
+  /// `sign_reliable() == false` and a warning. Warnings are appended to `warnings`. Throws
+  /// PreconditionError for an empty mesh.
   static std::shared_ptr<const SignedDistanceField> Build(const TriangleMesh& mesh,
                                                           const SdfOptions& options,
                                                           std::vector<std::string>* warnings);

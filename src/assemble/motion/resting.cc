@@ -171,7 +171,15 @@ std::vector<StablePlacement> StablePlacements(const geometry::TriangleMesh& mesh
                                               const Eigen::Vector3d& com_P,
                                               const Eigen::Vector3d& up_W, double coplanar_angle,
                                               double coplanar_distance) {
-  const geometry::TriangleMesh hull = geometry::ConvexHull(mesh.vertices);
+  return StablePlacementsOfHull(geometry::ConvexHull(mesh.vertices), com_P, up_W, coplanar_angle,
+                                coplanar_distance);
+}
+
+std::vector<StablePlacement> StablePlacementsOfHull(const geometry::TriangleMesh& hull,
+                                                    const Eigen::Vector3d& com_P,
+                                                    const Eigen::Vector3d& up_W,
+                                                    double coplanar_angle,
+                                                    double coplanar_distance) {
   std::vector<StablePlacement> placements;
   if (hull.empty()) return placements;
   const double distance_tolerance = std::max(coplanar_distance, 1e-7 * hull.Diagonal());
@@ -257,7 +265,7 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
 
   std::vector<std::vector<Eigen::Vector3d>> hull_vertices(n);
   for (std::size_t i = 0; i < n; ++i)
-    hull_vertices[i] = internal::HullVertices(assembly.part(i).mesh);
+    hull_vertices[i] = internal::HullVertices(assembly.geometry(i));
 
   // The assembly site: the footprint of the assembled blueprint, its centre on the table.
   std::vector<Eigen::Vector2d> site_points;
@@ -345,7 +353,8 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     const geometry::Part& part = assembly.part(i);
     const Eigen::Vector3d& com_P = assembly.geometry(i).mass_properties().center_of_mass;
     const double margin = options.com_margin_relative * part.mesh.Diagonal();
-    const std::vector<StablePlacement> placements = StablePlacements(part.mesh, com_P, table.up_W);
+    const std::vector<StablePlacement> placements =
+        StablePlacementsOfHull(assembly.geometry(i).convex_hull(), com_P, table.up_W);
     RestingPose& pose = layout.poses[i];
     const bool rejected = pose.status == RestingStatus::kGivenRejected;
     Eigen::Matrix3d R_WP = part.X_WP.linear();

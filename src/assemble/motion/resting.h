@@ -49,6 +49,12 @@ std::vector<StablePlacement> StablePlacements(const geometry::TriangleMesh& mesh
                                               const Eigen::Vector3d& up_W,
                                               double coplanar_angle = 1e-4,
                                               double coplanar_distance = 0);
+/// The same from the hull itself (PartGeometry::convex_hull(), built once per part).
+std::vector<StablePlacement> StablePlacementsOfHull(const geometry::TriangleMesh& hull,
+                                                    const Eigen::Vector3d& com_P,
+                                                    const Eigen::Vector3d& up_W,
+                                                    double coplanar_angle = 1e-4,
+                                                    double coplanar_distance = 0);
 
 /// How a part's resting pose was obtained.
 enum class RestingStatus {

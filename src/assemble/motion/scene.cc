@@ -12,14 +12,17 @@
 
 namespace assemble::motion::internal {
 
-std::vector<Eigen::Vector3d> HullVertices(const geometry::TriangleMesh& mesh) {
-  geometry::TriangleMesh hull = geometry::ConvexHull(mesh.vertices);
-  return hull.empty() ? mesh.vertices : std::move(hull.vertices);
+std::vector<Eigen::Vector3d> HullVertices(const geometry::PartGeometry& part) {
+  const geometry::TriangleMesh& hull = part.convex_hull();
+  return hull.empty() ? part.part().mesh.vertices : hull.vertices;
 }
 
 PartShape ShapeOf(const geometry::TriangleMesh& mesh) {
+  return ShapeOf(mesh, geometry::ConvexHull(mesh.vertices));
+}
+
+PartShape ShapeOf(const geometry::TriangleMesh& mesh, const geometry::TriangleMesh& hull) {
   PartShape shape;
-  const geometry::TriangleMesh hull = geometry::ConvexHull(mesh.vertices);
   shape.hull_vertices_P = hull.empty() ? mesh.vertices : hull.vertices;
   Eigen::AlignedBox3d box;
   for (const Eigen::Vector3d& v : shape.hull_vertices_P) box.extend(v);
@@ -167,8 +170,9 @@ double PlanningDistance(const PartShape& shape, const Eigen::Isometry3d& X_a,
 
 std::vector<PartShape> ShapesOf(const geometry::Assembly& assembly) {
   std::vector<PartShape> shapes(assembly.num_parts());
-  tbb::parallel_for(std::size_t{0}, shapes.size(),
-                    [&](std::size_t i) { shapes[i] = ShapeOf(assembly.part(i).mesh); });
+  tbb::parallel_for(std::size_t{0}, shapes.size(), [&](std::size_t i) {
+    shapes[i] = ShapeOf(assembly.part(i).mesh, assembly.geometry(i).convex_hull());
+  });
   return shapes;
 }
 

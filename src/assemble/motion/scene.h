@@ -16,8 +16,8 @@
 /// and the obstacles of one step. Internal to the motion module (no OMPL here either).
 namespace assemble::motion::internal {
 
-/// Vertices of the convex hull of a mesh (the mesh's own vertices when it has no 3-D hull).
-std::vector<Eigen::Vector3d> HullVertices(const geometry::TriangleMesh& mesh);
+/// Vertices of the convex hull of a part (the mesh's own vertices when it has no 3-D hull).
+std::vector<Eigen::Vector3d> HullVertices(const geometry::PartGeometry& part);
 
 /// Size data of a moving part, in its own frame and units.
 struct PartShape {
@@ -27,6 +27,8 @@ struct PartShape {
   double width = 0;  ///< minimum width of the convex hull (over its face normals)
 };
 PartShape ShapeOf(const geometry::TriangleMesh& mesh);
+/// The same from the mesh's convex hull, already computed (empty: flat).
+PartShape ShapeOf(const geometry::TriangleMesh& mesh, const geometry::TriangleMesh& hull);
 
 /// The largest rigid-motion step (translation of the centre + radius × rotation angle, which
 /// bounds every point's displacement) at which no obstacle can be jumped: `fraction` of the

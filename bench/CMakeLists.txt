@@ -3,7 +3,7 @@
 # bench_geometry: Google Benchmark micro-benchmarks on generated shapes.
 # bench_plan: the whole plan per real assembly (complete steps, time per level, memory, check).
 # bench_generate: procedural blueprints per family, generation time and the planner's enumeration on them.
-# bench_sdf: signed distance fields of the real parts, from every triangle and from the simplified mesh.
+# bench_sdf: each real part's signed distance field, from every triangle and simplified.
 # bench_motion: the motion level per real assembly (motions found, RRT time per part, path lengths).
 cmake_path(ABSOLUTE_PATH ASSEMBLE_ASSEMBLIES_DIR NORMALIZE OUTPUT_VARIABLE _assemble_assemblies_dir)
 

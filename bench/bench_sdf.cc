@@ -62,8 +62,8 @@ void MeasurePart(const std::string& label, const geometry::Part& part, Totals* t
                          part.mesh.SurfaceArea();
   std::printf("| %s | %s | %zu | %.3f | %zu | %.0f | %.0f | %.1fx | %.3f | %.3f |\n",
               label.c_str(), part.id.c_str(), part.mesh.num_faces(), density,
-              simplified->voxelised_triangles(), full_ms,
-              simplified_ms, full_ms / std::max(simplified_ms, 1e-3), change / voxel, own / voxel);
+              simplified->voxelised_triangles(), full_ms, simplified_ms,
+              full_ms / std::max(simplified_ms, 1e-3), change / voxel, own / voxel);
   std::fflush(stdout);
   totals->full_ms += full_ms;
   totals->simplified_ms += simplified_ms;

@@ -168,7 +168,7 @@ TriangleMesh Subdivide(TriangleMesh mesh, int levels) {
 
 TEST(SdfTest, AFinelyTessellatedMeshIsVoxelisedFromFewerTriangles) {
   const Eigen::Vector3d size(2, 1, 0.5);
-  const TriangleMesh box = Subdivide(MakeBox(size), 5);  // 12 288 coplanar slivers
+  const TriangleMesh box = Subdivide(MakeBox(size), 5);  // 12 288 small coplanar triangles
   SdfOptions options;
   options.voxel_size = 0.02;
   const auto field = SignedDistanceField::Build(box, options, nullptr);
@@ -192,7 +192,7 @@ TEST(SdfTest, AFinelyTessellatedMeshIsVoxelisedFromFewerTriangles) {
 }
 
 TEST(SdfTest, SimplificationMovesACurvedFieldByAFractionOfAVoxel) {
-  // 2048 sides, 3 mm apart at radius 1: far finer than the 20 mm voxel.
+  // 2048 sides, 0.003 apart at radius 1: far finer than the 0.02 voxel.
   const TriangleMesh cylinder = MakeCylinder(1.0, 2.0, 2048);
   SdfOptions full_options;
   full_options.voxel_size = 0.02;

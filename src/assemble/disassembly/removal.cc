@@ -352,7 +352,8 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
   // surface area in voxels and the triangle count (measured: ~0.8 µs per band voxel, ~18 µs per
   // triangle; the count before SdfOptions' simplification, so dense meshes are overestimated,
   // which only moves them earlier). The parts are taken longest first from a shared counter
-  // (longest-processing-time scheduling), so the last part to start is a short one and no core idles waiting on a long one.
+  // (longest-processing-time scheduling), so the last part to start is a short one and no core
+  // idles waiting on a long one.
   // A part that may be a moved copy of another (PartGeometry::copy_of) usually shares that part's
   // field and costs its samples only, so such parts go last, when their sources are being built.
   std::vector<std::size_t> order(n);

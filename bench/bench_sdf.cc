@@ -58,8 +58,7 @@ void MeasurePart(const std::string& label, const geometry::Part& part, Totals* t
       change = std::max(change, std::abs(simplified_query.Distance(p) - full_query.Distance(p)));
     }
   }
-  const double density = static_cast<double>(part.mesh.num_faces()) * voxel * voxel /
-                         part.mesh.SurfaceArea();
+  const double density = geometry::TrianglesPerVoxel2(part.mesh, voxel);
   std::printf("| %s | %s | %zu | %.3f | %zu | %.0f | %.0f | %.1fx | %.3f | %.3f |\n",
               label.c_str(), part.id.c_str(), part.mesh.num_faces(), density,
               simplified->voxelised_triangles(), full_ms, simplified_ms,
@@ -105,6 +104,7 @@ int Main(int argc, char** argv) {
       result = 2;
     }
   }
+  if (totals.parts == 0) return result;
   std::printf("| **all** | %zu parts | | | | %.0f | %.0f | %.1fx | %.3f (worst) | |\n",
               totals.parts, totals.full_ms, totals.simplified_ms,
               totals.full_ms / std::max(totals.simplified_ms, 1e-3), totals.worst_change);

@@ -121,8 +121,7 @@ const SignedDistanceField& PartGeometry::sdf() const {
       log::Debug("part {}: signed distance field of {} triangles (voxelised from {}), {} active "
                  "voxels, in {:.0f} ms",
                  part_.id, part_.mesh.faces.size(), cache_->sdf->voxelised_triangles(),
-                 cache_->sdf->active_voxels(),
-                 clock.ElapsedMs());
+                 cache_->sdf->active_voxels(), clock.ElapsedMs());
     });
   });
   return *cache_->sdf;

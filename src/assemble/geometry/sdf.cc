@@ -107,6 +107,11 @@ double SignMismatchFraction(const TriangleMesh& mesh, const SignedDistanceField&
 
 }  // namespace
 
+double TrianglesPerVoxel2(const TriangleMesh& mesh, double voxel) {
+  return static_cast<double>(mesh.faces.size()) * voxel * voxel /
+         std::max(mesh.SurfaceArea(), 1e-300);
+}
+
 SignedDistanceField::~SignedDistanceField() = default;
 
 std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
@@ -116,8 +121,8 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
   ASSEMBLE_THROW_UNLESS(options.voxel_size >= 0 && options.resolution > 0 &&
                             options.exterior_band_voxels >= 1 &&
                             options.simplify_error_voxels >= 0,
-                        "SignedDistanceField::Build: bad options (voxel {}, resolution {}, band {}, "
-                        "simplification error {})",
+                        "SignedDistanceField::Build: bad options (voxel {}, resolution {}, "
+                        "band {}, simplification error {})",
                         options.voxel_size, options.resolution, options.exterior_band_voxels,
                         options.simplify_error_voxels);
   const double diagonal = mesh.Diagonal();
@@ -133,11 +138,8 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
   field->grid_ = grid;
   const auto exterior = static_cast<float>(options.exterior_band_voxels);
   const auto interior = static_cast<float>(interior_voxels);
-  const double density =
-      static_cast<double>(mesh.faces.size()) * voxel * voxel / std::max(mesh.SurfaceArea(), 1e-300);
-  const double max_error = density >= options.simplify_min_triangles_per_voxel2
-                               ? options.simplify_error_voxels * voxel
-                               : 0.0;
+  const bool fine = TrianglesPerVoxel2(mesh, voxel) >= options.simplify_min_triangles_per_voxel2;
+  const double max_error = fine ? options.simplify_error_voxels * voxel : 0.0;
   VoxelInput input = MakeVoxelInput(mesh, max_error);
   grid->grid = MeshToSdf(input, voxel, exterior, interior);
   field->voxelised_triangles_ = input.triangles.size();

@@ -29,17 +29,22 @@ struct SdfOptions {
   /// under a quadric error bound, topology and open borders kept) with at most this error, in
   /// voxels; 0 keeps every triangle. OpenVDB's build time grows with the triangle count, and CAD
   /// exports are often tessellated far finer than a voxel: at 0.02 voxel the 24k-triangle 8 mm
-  /// peg voxelises from 700 triangles, 3.3x faster, and its field moves by at most 0.07 voxel
-  /// within half a voxel of the surface (bench_sdf; the fields' own largest |φ| on the surface is
-  /// 0.2 to 1.3 voxel on the real parts, since trilinear interpolation rounds edges).
+  /// peg voxelises from 702 triangles, 2.6 to 3.3x faster (two bench_sdf runs), and its field
+  /// moves by at most 0.07 voxel within half a voxel of the surface (the fields' own largest |φ|
+  /// on the surface is 0.2 to 2 voxel on the real parts: trilinear interpolation rounds edges).
   double simplify_error_voxels = 0.02;
   /// Only meshes with at least this many triangles per voxel² of surface are simplified. Coarser
   /// meshes gain nothing measurable (their build time is in the band's voxels), and the quadric
   /// bound is not a distance bound: on two IKEA panels of 0.03 to 0.05 triangles per voxel², the
   /// simplified fields moved by 0.65 and 0.8 voxel at a feature. Above 0.1 the real parts moved by
-  /// at most 0.29 voxel (the Factory bolt's thread) and mostly under 0.12.
+  /// at most 0.29 voxel (the Factory bolt's thread), 0.18 (the nut, the Fabrica car's body) and
+  /// at most 0.12 on the other 18.
   double simplify_min_triangles_per_voxel2 = 0.1;
 };
+
+/// Triangles per voxel² of surface: how finely `mesh` is tessellated against voxels of edge
+/// `voxel` (what SdfOptions::simplify_min_triangles_per_voxel2 is compared with).
+double TrianglesPerVoxel2(const TriangleMesh& mesh, double voxel);
 
 /// Result of a signed-distance lookup: distance (positive outside, negative inside) and its
 /// gradient (the trilinear interpolant's exact gradient; ~unit length near the surface).

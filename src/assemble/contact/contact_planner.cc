@@ -235,8 +235,7 @@ PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gri
   frame_ = ComputePartFrameData(mesh, mass.center_of_mass);
   for (const Eigen::Vector3d& v : mesh.vertices)
     origin_radius_ = std::max(origin_radius_, v.norm());
-  hull_vertices_ = part.convex_hull().vertices;
-  if (hull_vertices_.empty()) hull_vertices_ = mesh.vertices;  // flat: every vertex is extreme
+  hull_vertices_ = part.hull_vertices();  // flat: every vertex is extreme
   samples_ = geometry::SampleSurfaceEven(mesh, options.samples, options.seed);
   // Pairs closer than half the mean sample spacing at both ends are the same grasp.
   const double spacing = std::sqrt(mesh.SurfaceArea() /

@@ -388,8 +388,7 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
     pd.bounds_P = part.mesh.Bounds();
     pd.bounds_W = geometry::TransformedBox(pd.bounds_P, part.X_WP);
     pd.tolerance = std::max(m.tolerance, 0.5 * g.sdf().voxel_size());
-    pd.hull = g.convex_hull().vertices;
-    if (pd.hull.empty()) pd.hull = part.mesh.vertices;
+    pd.hull = g.hull_vertices();
     g.collision_mesh();
   });
   if (options.table) {

@@ -132,6 +132,11 @@ const TriangleMesh& PartGeometry::convex_hull() const {
   return cache_->hull;
 }
 
+const std::vector<Eigen::Vector3d>& PartGeometry::hull_vertices() const {
+  const TriangleMesh& hull = convex_hull();
+  return hull.empty() ? part_.mesh.vertices : hull.vertices;
+}
+
 const SurfaceSamples& PartGeometry::samples() const {
   std::call_once(cache_->samples_once,
                  [this] { cache_->samples = SampleSurfaceEven(part_.mesh, 1024, /*seed=*/0); });

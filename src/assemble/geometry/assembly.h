@@ -58,6 +58,9 @@ class PartGeometry {
   /// degenerate part. Built once: the sequence, motion and contact levels each need it, and
   /// computing it per caller cost 9 % of the IndustReal gears' plan.
   const TriangleMesh& convex_hull() const;
+  /// The hull's vertices, or the mesh's own when the part is flat (no 3-D hull): the extreme
+  /// points every support or reach computation needs.
+  const std::vector<Eigen::Vector3d>& hull_vertices() const;
   /// 1024 evenly spread surface samples (seed 0), in the part frame.
   const SurfaceSamples& samples() const;
   /// `count` area-uniform surface points for `seed` (SampleSurfaceUniform), in the part frame.

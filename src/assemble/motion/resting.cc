@@ -263,14 +263,14 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
   const Table& table = layout.table;
   const TableFrame frame(table.up_W);
 
-  std::vector<std::vector<Eigen::Vector3d>> hull_vertices(n);
-  for (std::size_t i = 0; i < n; ++i)
-    hull_vertices[i] = internal::HullVertices(assembly.geometry(i));
+  const auto hull_vertices = [&assembly](std::size_t i) -> const std::vector<Eigen::Vector3d>& {
+    return assembly.geometry(i).hull_vertices();
+  };
 
   // The assembly site: the footprint of the assembled blueprint, its centre on the table.
   std::vector<Eigen::Vector2d> site_points;
   for (std::size_t i = 0; i < n; ++i) {
-    const Polygon footprint = Footprint(hull_vertices[i], assembly.part(i).X_WP, frame);
+    const Polygon footprint = Footprint(hull_vertices(i), assembly.part(i).X_WP, frame);
     site_points.insert(site_points.end(), footprint.begin(), footprint.end());
   }
   const Polygon site = ConvexHull2d(site_points);
@@ -306,7 +306,7 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     }
     const Eigen::Isometry3d& X_WP = *part.X_WP_rest;
     std::string problem;
-    const double lowest = table.LowestHeight(hull_vertices[i], X_WP);
+    const double lowest = table.LowestHeight(hull_vertices(i), X_WP);
     if (std::abs(lowest) > table_tolerance) {
       problem = fmt::format("its lowest point is {:.4g} from the table plane (tolerance {:.4g})",
                             lowest, table_tolerance);
@@ -331,7 +331,7 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     }
     if (problem.empty()) {
       layout.poses[i] = {X_WP, RestingStatus::kGiven, 0, ""};
-      occupied.push_back({Footprint(hull_vertices[i], X_WP, frame), gap});
+      occupied.push_back({Footprint(hull_vertices(i), X_WP, frame), gap});
     } else {
       layout.poses[i].status = RestingStatus::kGivenRejected;
       layout.poses[i].message = "given resting pose rejected: " + problem;
@@ -435,7 +435,7 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     Candidate candidate{i, R_WP, {}, 0, 0};
     const Eigen::Isometry3d X_rotated(R_WP);
     const Eigen::Vector2d com_2d = frame.To2d(R_WP * com_P);
-    candidate.footprint = Moved(Footprint(hull_vertices[i], X_rotated, frame), 0, -com_2d);
+    candidate.footprint = Moved(Footprint(hull_vertices(i), X_rotated, frame), 0, -com_2d);
     candidate.area = std::abs(PolygonArea(candidate.footprint));
     // Long axis of the footprint: principal direction of its vertices' scatter.
     Eigen::Vector2d mean = Eigen::Vector2d::Zero();
@@ -484,7 +484,7 @@ RestingLayout ComputeRestingPoses(const geometry::Assembly& assembly,
     X_WP.linear() = Eigen::AngleAxisd(turn, frame.up).toRotationMatrix() * c.R_WP;
     const Eigen::Vector3d com_W = X_WP.linear() * com_P;
     double lowest = std::numeric_limits<double>::infinity();
-    for (const Eigen::Vector3d& v : hull_vertices[c.part])
+    for (const Eigen::Vector3d& v : hull_vertices(c.part))
       lowest = std::min(lowest, frame.up.dot(X_WP.linear() * v));
     X_WP.translation() = frame.e1 * (position.x() - frame.e1.dot(com_W)) +
                          frame.e2 * (position.y() - frame.e2.dot(com_W)) +

@@ -12,11 +12,6 @@
 
 namespace assemble::motion::internal {
 
-std::vector<Eigen::Vector3d> HullVertices(const geometry::PartGeometry& part) {
-  const geometry::TriangleMesh& hull = part.convex_hull();
-  return hull.empty() ? part.part().mesh.vertices : hull.vertices;
-}
-
 PartShape ShapeOf(const geometry::TriangleMesh& mesh) {
   return ShapeOf(mesh, geometry::ConvexHull(mesh.vertices));
 }

@@ -16,9 +16,6 @@
 /// and the obstacles of one step. Internal to the motion module (no OMPL here either).
 namespace assemble::motion::internal {
 
-/// Vertices of the convex hull of a part (the mesh's own vertices when it has no 3-D hull).
-std::vector<Eigen::Vector3d> HullVertices(const geometry::PartGeometry& part);
-
 /// Size data of a moving part, in its own frame and units.
 struct PartShape {
   std::vector<Eigen::Vector3d> hull_vertices_P;

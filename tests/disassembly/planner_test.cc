@@ -420,11 +420,15 @@ TEST(DisassemblyTest, ASweepSlidesAlongTheWallAndStopsWhereThePartIsFirstClear) 
   EXPECT_EQ(blocked.blockers, request.others);
 }
 
-TEST(DisassemblyTest, NoScrewPushAboutTheAxisOfASolidOfRevolution) {
-  // A collar on an axle between two stops, which hold it: every push fails. About its own axis a
-  // round collar only spins, so of its 12 screw pushes (± each of 3 axes, 2 turning senses) the
-  // 4 about that axis are not simulated; a square collar on the same axle keeps all 12.
-  const auto pushes_of = [](const TriangleMesh& collar) {
+TEST(DisassemblyTest, ScrewPushesOnlyAboutAxesThePartIsRoundButNotASolidOfRevolutionAbout) {
+  // A collar on an axle between two stops, which hold it: every push fails. A screw push (± each
+  // of 3 axes, 2 turning senses: 12) is for a thread. About the axis of a solid of revolution it
+  // only spins the part, so the round collar's 4 about its axle are not simulated. About an axis
+  // the part is not nearly round about (either collar's two transverse axes: it is 10 across
+  // and 4 thick) it only jams the part in its seat, so those 8 are not simulated either
+  // unless RemovalOptions::max_screw_anisotropy lets them. The square collar is round enough
+  // about its axle (a square's spread is the same in every direction) and keeps those 4.
+  const auto pushes_of = [](const TriangleMesh& collar, double max_anisotropy) {
     const Assembly assembly = testing::MakeWorldAssembly({
         {"axle", geometry::MakeCylinder(2, 40, 48)},
         {"collar", collar},
@@ -434,6 +438,7 @@ TEST(DisassemblyTest, NoScrewPushAboutTheAxisOfASolidOfRevolution) {
     RemovalOptions options;
     options.chain_pushes = false;
     options.table = false;
+    options.max_screw_anisotropy = max_anisotropy;
     const PhysicsRemovalOracle oracle(assembly, options);
     RemovalRequest request;
     request.part = *assembly.FindPart("collar");
@@ -443,9 +448,13 @@ TEST(DisassemblyTest, NoScrewPushAboutTheAxisOfASolidOfRevolution) {
     EXPECT_FALSE(r.feasible);
     return r.simulations;
   };
+  const TriangleMesh round = geometry::MakeTube(2.3, 5, 4, 48);
+  const TriangleMesh square = geometry::MakePlateWithHole({10, 10, 4}, 2.3, 48);
   // 6 axis pushes, the screws, 12 diagonal pushes.
-  EXPECT_EQ(pushes_of(geometry::MakeTube(2.3, 5, 4, 48)), 6 + 8 + 12);
-  EXPECT_EQ(pushes_of(geometry::MakePlateWithHole({10, 10, 4}, 2.3, 48)), 6 + 12 + 12);
+  EXPECT_EQ(pushes_of(round, RemovalOptions{}.max_screw_anisotropy), 6 + 0 + 12);
+  EXPECT_EQ(pushes_of(square, RemovalOptions{}.max_screw_anisotropy), 6 + 4 + 12);
+  EXPECT_EQ(pushes_of(round, 1.0), 6 + 8 + 12);
+  EXPECT_EQ(pushes_of(square, 1.0), 6 + 12 + 12);
 }
 
 TEST(DisassemblyTest, SameAnswerForAnyThreadCountAndRepeatedRuns) {

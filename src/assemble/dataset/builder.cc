@@ -81,7 +81,8 @@ json RecordOptions(const BuildOptions& o) {
             {"target_points", o.target_points},
             {"part_points", o.part_points},
             {"max_samples_per_blueprint", o.max_samples_per_blueprint},
-            {"chain_pushes", o.chain_pushes}};
+            {"chain_pushes", o.chain_pushes},
+            {"max_screw_anisotropy", o.max_screw_anisotropy}};
   // Only when set, so that folders written before the option existed still resume without it.
   if (o.max_simulations > 0) j["max_simulations"] = o.max_simulations;
   return j;
@@ -202,6 +203,7 @@ BlueprintOutcome ProcessBlueprint(const BlueprintSource& source, const BuildOpti
     }
     disassembly::RemovalOptions removal;
     removal.chain_pushes = options.chain_pushes;
+    removal.max_screw_anisotropy = options.max_screw_anisotropy;
     const disassembly::PhysicsRemovalOracle oracle(assembly, removal);
     disassembly::PlannerOptions planner;
     planner.enumerate_all = true;

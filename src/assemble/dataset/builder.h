@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "assemble/dataset/sample.h"
+#include "assemble/disassembly/removal.h"
 
 namespace assemble::dataset {
 
@@ -34,6 +35,9 @@ struct BuildOptions {
   /// The removal oracle's second push from where a push stopped (RemovalOptions::chain_pushes);
   /// false reproduces the labels of datasets made before it existed.
   bool chain_pushes = true;
+  /// Screw pushes only about axes a part is nearly round about
+  /// (RemovalOptions::max_screw_anisotropy); 1 reproduces the labels of datasets made before it.
+  double max_screw_anisotropy = disassembly::RemovalOptions{}.max_screw_anisotropy;
   bool show_progress = false;  ///< progress bar on a terminal
 };
 

@@ -567,9 +567,30 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
     }
     return known.load() == 1;
   };
+  // A screw torque about an axis the part is not nearly round about (see
+  // RemovalOptions::max_screw_anisotropy) only jams it in its seat: of the 3,102 screw pushes
+  // in the full enumeration of 40 corpus blueprints (38 % of their push time), none removed a
+  // part. The spread across
+  // the axis is the second moment of volume Σ = ½ tr(I) 1 - I in the plane normal to it.
+  const Eigen::Matrix3d spread =
+      0.5 * mass.inertia.trace() * Eigen::Matrix3d::Identity() - mass.inertia;
+  const auto round_about = [&](const Eigen::Vector3d& e_P) {
+    // The world-axes baseline screws about every axis, as Assemble-Them-All turns every part.
+    if (m.options.max_screw_anisotropy >= 1 || m.options.directions != DirectionSet::kInertiaAxes)
+      return true;
+    Eigen::Matrix<double, 3, 2> plane;
+    plane.col(0) = e_P.unitOrthogonal();
+    plane.col(1) = e_P.cross(plane.col(0));
+    const Eigen::Vector2d s =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(plane.transpose() * spread * plane)
+            .eigenvalues();
+    const double anisotropy = (s[1] - s[0]) / std::max(s.sum(), 1e-300);
+    return anisotropy <= m.options.max_screw_anisotropy;
+  };
   for (const auto& [asymmetry, k] : by_symmetry) {
     const Eigen::Vector3d& e = axes[k];
     const Eigen::Vector3d e_P = X_WP.linear().transpose() * e;
+    if (!round_about(e_P)) continue;
     if (k / 2 < Model::kAxisLines && revolves_about(k)) continue;
     const double moment = e_P.dot(mass.inertia * e_P);
     for (double s : {1.0, -1.0}) {

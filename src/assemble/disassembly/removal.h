@@ -118,6 +118,14 @@ struct RemovalOptions {
   /// run, then up the open leg). Only with DirectionSet::kInertiaAxes: the world-axes baseline
   /// never chains.
   bool chain_pushes = true;
+  /// Screw pushes (a force with a torque about the same axis, for threads) only about axes the
+  /// part is nearly round about: the spread of its volume across the axis, the two eigenvalues
+  /// s0 <= s1 of its second moment in the plane normal to the axis, may differ by at most this
+  /// share, (s1 - s0) / (s1 + s0). A part with a thread, or any n-fold symmetry about the axis
+  /// (n >= 3: a hex nut, a square nut, a gear), has s0 = s1; a panel, a bracket or a bar about
+  /// any of its axes does not, and a screw torque only jams it in its seat. 1 or more: screws
+  /// about every axis (the labels of datasets made before this gate).
+  double max_screw_anisotropy = 0.1;
   int samples_per_part = 4096;
   /// The assembly stands on a table: the plane through the blueprint's lowest point, normal to
   /// up. A removal may not take the part below it by more than the penetration tolerance (its

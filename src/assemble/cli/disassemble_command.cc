@@ -109,7 +109,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
     bool world_axes = false;
     bool no_physics = false;
     bool no_chain = false;
-    bool all_screws = false;
+    bool round_screws_only = false;
     std::uint64_t seed = 1;
     double time_limit = 120;
     std::size_t max_states = 200000;
@@ -134,9 +134,9 @@ Runner AddDisassembleCommand(CLI::App& app) {
   cmd->add_flag("--no-physics", args->no_physics, "Straight translations only (no simulation)");
   cmd->add_flag("--no-chain", args->no_chain,
                 "Single pushes only: no second push from where a push stopped");
-  cmd->add_flag("--all-screws", args->all_screws,
-                "Screw pushes about every push axis, not only those the part is nearly round "
-                "about (the oracle before 2026-12-20)");
+  cmd->add_flag("--round-screws-only", args->round_screws_only,
+                "Screw pushes only about axes a part is nearly round about: faster, but misses "
+                "parts that a turn twists out (docs/architecture.md)");
   // The contact level as the executability check (issue 4).
   CLI::Option* contacts_flag = cmd->add_flag(
       "--contacts", args->contacts,
@@ -161,7 +161,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
                                                   : disassembly::DirectionSet::kInertiaAxes;
     removal_options.use_physics = !args->no_physics;
     removal_options.chain_pushes = !args->no_chain;
-    if (args->all_screws) removal_options.max_screw_anisotropy = 1;
+    if (args->round_screws_only) removal_options.max_screw_anisotropy = 0.1;
     const disassembly::PhysicsRemovalOracle oracle(assembly, removal_options);
     const double setup_ms = clock.ElapsedMs();
     disassembly::PlannerOptions options;

@@ -81,10 +81,10 @@ json RecordOptions(const BuildOptions& o) {
             {"target_points", o.target_points},
             {"part_points", o.part_points},
             {"max_samples_per_blueprint", o.max_samples_per_blueprint},
-            {"chain_pushes", o.chain_pushes},
-            {"max_screw_anisotropy", o.max_screw_anisotropy}};
+            {"chain_pushes", o.chain_pushes}};
   // Only when set, so that folders written before the option existed still resume without it.
   if (o.max_simulations > 0) j["max_simulations"] = o.max_simulations;
+  if (o.max_screw_anisotropy < 1) j["max_screw_anisotropy"] = o.max_screw_anisotropy;
   return j;
 }
 

@@ -35,8 +35,8 @@ struct BuildOptions {
   /// The removal oracle's second push from where a push stopped (RemovalOptions::chain_pushes);
   /// false reproduces the labels of datasets made before it existed.
   bool chain_pushes = true;
-  /// Screw pushes only about axes a part is nearly round about
-  /// (RemovalOptions::max_screw_anisotropy); 1 reproduces the labels of datasets made before it.
+  /// Screw pushes only about axes a part is nearly round about below 1
+  /// (RemovalOptions::max_screw_anisotropy; `--round-screws-only` sets 0.1).
   double max_screw_anisotropy = disassembly::RemovalOptions{}.max_screw_anisotropy;
   bool show_progress = false;  ///< progress bar on a terminal
 };

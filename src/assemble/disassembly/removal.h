@@ -123,9 +123,11 @@ struct RemovalOptions {
   /// s0 <= s1 of its second moment in the plane normal to the axis, may differ by at most this
   /// share, (s1 - s0) / (s1 + s0). A part with a thread, or any n-fold symmetry about the axis
   /// (n >= 3: a hex nut, a square nut, a gear), has s0 = s1; a panel, a bracket or a bar about
-  /// any of its axes does not, and a screw torque only jams it in its seat. 1 or more: screws
-  /// about every axis (the labels of datasets made before this gate).
-  double max_screw_anisotropy = 0.1;
+  /// any of its axes does not, and a screw torque mostly only jams it in its seat. 1 or more
+  /// (the default): screws about every axis. 0.1 is 1.45x faster on corpus blueprints, but it
+  /// loses the removals where a screw push twists a part out: 2 of 1,000 corpus blueprints (an
+  /// L bracket turned out from under a side cover) lost 908 of their 2,268 sequences.
+  double max_screw_anisotropy = 1;
   int samples_per_part = 4096;
   /// The assembly stands on a table: the plane through the blueprint's lowest point, normal to
   /// up. A removal may not take the part below it by more than the penetration tolerance (its

@@ -570,8 +570,9 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
   // A screw torque about an axis the part is not nearly round about (see
   // RemovalOptions::max_screw_anisotropy) mostly only jams it in its seat: of the 3,102 screw
   // pushes in the full enumeration of 40 corpus blueprints (38 % of their push time), none
-  // removed a part; but on 2 of the 1,000 an L bracket is twisted out from under a cover. The spread across
-  // the axis is the second moment of volume Σ = ½ tr(I) 1 - I in the plane normal to it.
+  // removed a part; but on 2 of the 1,000 an L bracket is twisted out from under a cover. The
+  // spread across the axis is the second moment of volume Σ = ½ tr(I) 1 - I in the plane
+  // normal to it.
   const Eigen::Matrix3d spread =
       0.5 * mass.inertia.trace() * Eigen::Matrix3d::Identity() - mass.inertia;
   const auto round_about = [&](const Eigen::Vector3d& e_P) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <numeric>
 
@@ -269,6 +270,9 @@ TEST(BuilderTest, RejectsBadOptions) {
   options = SmallOptions("out", {"corpus"});
   options.part_points = 0;
   ASSEMBLE_EXPECT_THROWS_MESSAGE(ValidateOptions(options), InputError, "--part-points");
+  options = SmallOptions("out", {"corpus"});
+  options.max_screw_anisotropy = std::nan("");
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(ValidateOptions(options), InputError, "max_screw_anisotropy");
   options = SmallOptions("out", {});
   ASSEMBLE_EXPECT_THROWS_MESSAGE(ValidateOptions(options), InputError, "no corpus");
 }

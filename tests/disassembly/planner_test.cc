@@ -451,8 +451,8 @@ TEST(DisassemblyTest, ScrewPushesOnlyAboutAxesThePartIsRoundButNotASolidOfRevolu
   const TriangleMesh round = geometry::MakeTube(2.3, 5, 4, 48);
   const TriangleMesh square = geometry::MakePlateWithHole({10, 10, 4}, 2.3, 48);
   // 6 axis pushes, the screws, 12 diagonal pushes.
-  EXPECT_EQ(pushes_of(round, 0.1), 6 + 0 + 12);
-  EXPECT_EQ(pushes_of(square, 0.1), 6 + 4 + 12);
+  EXPECT_EQ(pushes_of(round, RemovalOptions::kRoundScrewsOnly), 6 + 0 + 12);
+  EXPECT_EQ(pushes_of(square, RemovalOptions::kRoundScrewsOnly), 6 + 4 + 12);
   EXPECT_EQ(RemovalOptions{}.max_screw_anisotropy, 1.0);  // every screw by default
   EXPECT_EQ(pushes_of(round, 1.0), 6 + 8 + 12);
   EXPECT_EQ(pushes_of(square, 1.0), 6 + 12 + 12);

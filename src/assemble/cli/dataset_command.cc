@@ -74,7 +74,9 @@ Runner AddDatasetCommand(CLI::App& app) {
   cmd->add_flag("--no-chain", [&o](std::int64_t) { o.chain_pushes = false; },
                 "Single pushes only, no second push from where one stopped (the labels of "
                 "datasets made before chained pushes)");
-  cmd->add_flag("--round-screws-only", [&o](std::int64_t) { o.max_screw_anisotropy = 0.1; },
+  cmd->add_flag("--round-screws-only", [&o](std::int64_t) {
+                  o.max_screw_anisotropy = disassembly::RemovalOptions::kRoundScrewsOnly;
+                },
                 "Screw pushes only about axes a part is nearly round about: 1.45x faster, but "
                 "misses parts that a turn twists out (2 of the 1,000 corpus blueprints)");
   return [args] {

@@ -161,7 +161,9 @@ Runner AddDisassembleCommand(CLI::App& app) {
                                                   : disassembly::DirectionSet::kInertiaAxes;
     removal_options.use_physics = !args->no_physics;
     removal_options.chain_pushes = !args->no_chain;
-    if (args->round_screws_only) removal_options.max_screw_anisotropy = 0.1;
+    if (args->round_screws_only) {
+      removal_options.max_screw_anisotropy = disassembly::RemovalOptions::kRoundScrewsOnly;
+    }
     const disassembly::PhysicsRemovalOracle oracle(assembly, removal_options);
     const double setup_ms = clock.ElapsedMs();
     disassembly::PlannerOptions options;

@@ -128,6 +128,10 @@ void ValidateOptions(const BuildOptions& o) {
   ASSEMBLE_INPUT_UNLESS(o.threads <= 4096, "--threads: expected 0 (all cores) to 4096, got {}",
                         o.threads);
   ASSEMBLE_INPUT_UNLESS(o.shard_blueprints >= 1, "--shard-blueprints: expected at least 1");
+  // Recorded in options.json, where a NaN would not read back.
+  ASSEMBLE_INPUT_UNLESS(std::isfinite(o.max_screw_anisotropy) && o.max_screw_anisotropy >= 0,
+                        "max_screw_anisotropy: expected a finite value >= 0, got {}",
+                        o.max_screw_anisotropy);
 }
 
 std::vector<BlueprintSource> FindBlueprints(const std::vector<fs::path>& corpus) {

@@ -128,6 +128,8 @@ struct RemovalOptions {
   /// loses the removals where a screw push twists a part out: 2 of 1,000 corpus blueprints (an
   /// L bracket turned out from under a side cover) lost 908 of their 2,268 sequences.
   double max_screw_anisotropy = 1;
+  /// The value `--round-screws-only` sets.
+  static constexpr double kRoundScrewsOnly = 0.1;
   int samples_per_part = 4096;
   /// The assembly stands on a table: the plane through the blueprint's lowest point, normal to
   /// up. A removal may not take the part below it by more than the penetration tolerance (its

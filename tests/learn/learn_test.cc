@@ -209,11 +209,19 @@ TEST(ModelFileTest, CliExitsTwoOnABadModelFile) {
        {binary + " eval " + (dir / "junk.pt").string() + " " + dir.path().string(),
         binary + " plan " + (assemble::testing::SourceDir() / "examples/beam").string() +
             " --sequencer past --model " + (dir / "junk.pt").string() + " -o " +
-            (dir / "out").string()}) {
+            (dir / "out").string(),
+        binary + " train " + dir.path().string() + " -o " + (dir / "run").string() +
+            " --init " + (dir / "junk.pt").string()}) {
     const assemble::testing::CommandResult r = assemble::testing::RunCommand(command);
     EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.err;
     EXPECT_NE(r.err.find("junk.pt: not a PAST model file"), std::string::npos) << r.err;
   }
+  // --init takes the sizes from the model file: --config with it is refused.
+  const assemble::testing::CommandResult r = assemble::testing::RunCommand(
+      binary + " train " + dir.path().string() + " -o " + (dir / "run").string() + " --init " +
+      (dir / "junk.pt").string() + " --config paper");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--init takes its sizes from the model file"), std::string::npos) << r.err;
 }
 
 TEST(SeqAccTest, FeasibilityFollowsTheStateGraph) {
@@ -319,6 +327,46 @@ TEST_F(LearnDataTest, ResumedTrainingContinuesIdentically) {
   TrainOptions other = o;
   other.seed = 12;
   ASSEMBLE_EXPECT_THROWS_MESSAGE(Train(data, other, split.path()), InputError, "checkpoint.pt");
+}
+
+TEST_F(LearnDataTest, InitStartsFromAModelsWeights) {
+  assemble::testing::TempDir base, tuned, fresh;
+  TrainOptions o = Options();
+  o.epochs = 4;
+  o.max_lr = 5e-3;
+  TrainData data{records_, *samples_, *samples_};
+  const TrainResult a = Train(data, o, base.path());
+  ASSERT_TRUE(a.completed);
+  // A second cycle from those weights at a learning rate too small to move them: the first epoch
+  // starts where the base model ended, not where fresh weights start (only the batch norms'
+  // running statistics move).
+  TrainOptions warm = Options();
+  warm.epochs = 1;
+  warm.max_lr = 1e-9;
+  warm.seed = 5;
+  warm.init = a.model_path;
+  const TrainResult b = Train(data, warm, tuned.path());
+  ASSERT_TRUE(b.completed);
+  TrainOptions cold = warm;
+  cold.init.clear();
+  const TrainResult c = Train(data, cold, fresh.path());
+  const double warm_gap = std::abs(b.history[0].val_loss - a.history.back().val_loss);
+  const double cold_gap = std::abs(c.history[0].val_loss - a.history.back().val_loss);
+  EXPECT_LT(warm_gap, 2e-3);
+  EXPECT_GT(cold_gap, 10 * warm_gap) << "fresh " << c.history[0].val_loss << ", from the model "
+                                     << b.history[0].val_loss;
+  const PastModel mb = PastModel::Load(b.model_path);
+  EXPECT_NE(mb.provenance().find("\"init\""), std::string::npos) << mb.provenance();
+  // The starting model is part of what a checkpoint must match.
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(Train(data, cold, tuned.path()), InputError, "checkpoint.pt");
+  // Its sizes must be the training configuration's.
+  TrainOptions other = warm;
+  other.config.hidden = 24;
+  assemble::testing::TempDir wrong;
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(Train(data, other, wrong.path()), InputError, "differ");
+  other = warm;
+  other.init = base.path() / "missing.pt";
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(Train(data, other, wrong.path()), InputError, "missing.pt");
 }
 
 TEST_F(LearnDataTest, AblationsTrain) {

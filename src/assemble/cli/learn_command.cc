@@ -35,7 +35,7 @@ std::vector<dataset::BlueprintRecord> Records(const dataset::Dataset& data) {
 
 Runner AddTrainCommand(CLI::App& app) {
   struct Args {
-    std::string dataset, outdir, config = "small", aux;
+    std::string dataset, outdir, config, aux, init;
     learn::TrainOptions options;
     int hidden = 0, layers = 0, heads = 0, target_points = 0, part_points = 0, knn = 0;
     bool no_augment = false, no_resume = false;
@@ -46,6 +46,9 @@ Runner AddTrainCommand(CLI::App& app) {
   cmd->add_option("dataset", args->dataset, "Dataset folder (with index.json)")->required();
   cmd->add_option("-o,--output", args->outdir, "Output folder")->required();
   cmd->add_option("--config", args->config, "Sizes: small (CPU, default) or paper");
+  cmd->add_option("--init", args->init,
+                  "Start from this model's weights and sizes (fine-tune, or a warm restart with "
+                  "a new learning-rate cycle)");
   cmd->add_option("--aux", args->aux, "Auxiliary head: pose (PAST, default), none (NoAux-PAST), "
                                       "seg (Seg-PAST)");
   cmd->add_option("--hidden", args->hidden, "Override h");
@@ -65,7 +68,15 @@ Runner AddTrainCommand(CLI::App& app) {
   cmd->add_flag("--no-resume", args->no_resume, "Start afresh even if OUTDIR/checkpoint.pt exists");
   return [args]() {
     learn::TrainOptions& o = args->options;
-    o.config = learn::ConfigByName(args->config);
+    ASSEMBLE_INPUT_UNLESS(args->init.empty() || args->config.empty(),
+                          "--init takes its sizes from the model file; drop --config {}",
+                          args->config);
+    if (!args->init.empty()) {
+      o.init = args->init;
+      o.config = learn::PastModel::Load(o.init).config();
+    } else {
+      o.config = learn::ConfigByName(args->config.empty() ? "small" : args->config);
+    }
     if (!args->aux.empty()) o.config.aux = learn::AuxHeadFromString(args->aux);
     if (args->hidden) o.config.hidden = args->hidden;
     if (args->layers) o.config.layers = args->layers;
@@ -80,9 +91,12 @@ Runner AddTrainCommand(CLI::App& app) {
     }
     o.resume = !args->no_resume;
     o.command = fmt::format(
-        "assemble train {} -o {} --config {} --aux {} --epochs {} --batch {} --lr {} --seed {}{} "
+        "assemble train {} -o {} {} --aux {} --epochs {} --batch {} --lr {} --seed {}{} "
         "(sizes {})",
-        args->dataset, args->outdir, args->config, learn::ToString(o.config.aux), o.epochs,
+        args->dataset, args->outdir,
+        args->init.empty() ? "--config " + (args->config.empty() ? "small" : args->config)
+                           : "--init " + args->init,
+        learn::ToString(o.config.aux), o.epochs,
         o.batch_size, o.max_lr, o.seed, args->no_augment ? " --no-augment" : "",
         learn::ConfigToJson(o.config));
     const dataset::Dataset data = dataset::Dataset::Open(args->dataset);

@@ -35,6 +35,10 @@ struct TrainOptions {
   /// Continue from OUTDIR/checkpoint.pt when it exists (its options must match).
   bool resume = true;
   std::string command;  ///< the command line, recorded in the model's provenance
+  /// Start from this model file's weights instead of fresh ones (fine-tuning, or a warm restart
+  /// with a new learning-rate cycle); its configuration must equal `config`. The file's bytes
+  /// are part of what a checkpoint must match, and its provenance is kept in the new model's.
+  std::filesystem::path init;
 };
 
 /// The data: records and the training / validation samples drawn from them (Sample::blueprint

@@ -2,6 +2,7 @@
 #include "assemble/learn/train.h"
 
 #include <cmath>
+#include <fstream>
 #include <numbers>
 #include <sstream>
 
@@ -29,7 +30,8 @@ std::uint64_t SplitMix(std::uint64_t x) {
 }
 
 // Everything that shapes the training trajectory; a checkpoint resumes only under the same.
-std::string OptionsKey(const TrainOptions& o, std::size_t train_samples) {
+std::string OptionsKey(const TrainOptions& o, std::size_t train_samples,
+                       const std::string& init_digest) {
   nlohmann::json j;
   j["config"] = nlohmann::json::parse(ConfigToJson(o.config));
   j["epochs"] = o.epochs;
@@ -43,7 +45,25 @@ std::string OptionsKey(const TrainOptions& o, std::size_t train_samples) {
   j["augment"] = {o.augment.rotate, o.augment.jitter_sigma, o.augment.jitter_clip};
   j["max_steps"] = o.max_steps;
   j["train_samples"] = train_samples;
+  if (!init_digest.empty()) j["init"] = init_digest;
   return j.dump();
+}
+
+// Size and 64-bit FNV-1a of a file's bytes: enough to tell one starting model from another.
+std::string FileDigest(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  ASSEMBLE_INPUT_UNLESS(in.good(), "{}: cannot read", path.string());
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  std::uint64_t size = 0;
+  char buffer[1 << 16];
+  while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
+    for (std::streamsize i = 0; i < in.gcount(); ++i) {
+      h = (h ^ static_cast<unsigned char>(buffer[i])) * 0x100000001b3ull;
+    }
+    size += static_cast<std::uint64_t>(in.gcount());
+    if (!in) break;
+  }
+  return fmt::format("{} bytes fnv1a64 {:016x}", size, h);
 }
 
 struct Run {
@@ -124,7 +144,17 @@ TrainResult Train(const TrainData& data, const TrainOptions& options,
   if (options.config.aux == AuxHead::kSegmentation) {
     for (const dataset::BlueprintRecord& r : *data.records) run.owners.push_back(TargetOwners(r));
   }
-  PastModel model(options.config, options.seed);
+  std::string init_digest, init_provenance;
+  PastModel model = options.init.empty() ? PastModel(options.config, options.seed)
+                                         : PastModel::Load(options.init);
+  if (!options.init.empty()) {
+    ASSEMBLE_INPUT_UNLESS(ConfigToJson(model.config()) == ConfigToJson(options.config),
+                          "{}: its sizes {} differ from the training configuration {}",
+                          options.init.string(), ConfigToJson(model.config()),
+                          ConfigToJson(options.config));
+    init_digest = FileDigest(options.init);
+    init_provenance = model.provenance();
+  }
   internal::PastNet& net = model.impl().net;
   torch::optim::AdamW optimizer(
       net->parameters(),
@@ -134,7 +164,7 @@ TrainResult Train(const TrainData& data, const TrainOptions& options,
   const auto per_epoch = static_cast<std::int64_t>((n + options.batch_size - 1) / options.batch_size);
   std::int64_t total_steps = per_epoch * options.epochs;
   if (options.max_steps > 0) total_steps = std::min(total_steps, options.max_steps);
-  const std::string key = OptionsKey(options, n);
+  const std::string key = OptionsKey(options, n, init_digest);
   const std::filesystem::path checkpoint = outdir / "checkpoint.pt";
 
   TrainResult result;
@@ -280,6 +310,13 @@ TrainResult Train(const TrainData& data, const TrainOptions& options,
     provenance["train_seconds"] = result.train_seconds;
     provenance["val_acc"] = m.val_acc;
     provenance["seed"] = options.seed;
+    if (!options.init.empty()) {
+      provenance["init"] = {{"path", options.init.string()}, {"digest", init_digest}};
+      // The starting model's own record, parsed when it is JSON (ours always is).
+      const nlohmann::json parent = nlohmann::json::parse(init_provenance, nullptr, false);
+      provenance["init"]["provenance"] = parent.is_discarded() ? nlohmann::json(init_provenance)
+                                                               : parent;
+    }
     model.set_provenance(provenance.dump());
     torch::serialize::OutputArchive archive;
     archive.write("format", c10::IValue(std::string(kCheckpointFormat)));

@@ -12,6 +12,7 @@
 #include "assemble/common/interrupt.h"
 #include "assemble/common/progress.h"
 #include "assemble/common/timer.h"
+#include "assemble/dataset/writer.h"
 #include "assemble/io/atomic_file.h"
 #include "assemble/learn/model.h"
 #include "assemble/learn/network.h"
@@ -49,21 +50,15 @@ std::string OptionsKey(const TrainOptions& o, std::size_t train_samples,
   return j.dump();
 }
 
-// Size and 64-bit FNV-1a of a file's bytes: enough to tell one starting model from another.
+// Size and hash of a file's bytes (the dataset's id hash: FNV-1a 64 and the SplitMix64
+// finaliser): enough to tell one starting model from another.
 std::string FileDigest(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  ASSEMBLE_INPUT_UNLESS(in.good(), "{}: cannot read", path.string());
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  std::uint64_t size = 0;
-  char buffer[1 << 16];
-  while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
-    for (std::streamsize i = 0; i < in.gcount(); ++i) {
-      h = (h ^ static_cast<unsigned char>(buffer[i])) * 0x100000001b3ull;
-    }
-    size += static_cast<std::uint64_t>(in.gcount());
-    if (!in) break;
-  }
-  return fmt::format("{} bytes fnv1a64 {:016x}", size, h);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  ASSEMBLE_INPUT_UNLESS(in.good() || in.eof(), "{}: cannot read", path.string());
+  const std::string text = bytes.str();
+  return fmt::format("{} bytes, hash {:016x}", text.size(), dataset::IdHash(text));
 }
 
 struct Run {

@@ -2,9 +2,13 @@
 // them, per family, as a Markdown table. For each family the first blueprints (k = 0, 1, ...)
 // with at most --max-parts parts are written to a temporary folder, loaded as the dataset writer
 // loads them, and enumerated twice: with the default oracle (sweeps, then pushes) and with
-// straight sweeps only (RemovalOptions::use_physics = false).
+// straight sweeps only (RemovalOptions::use_physics = false). With --cage-baseline a third time
+// without cage proofs (RemovalOptions::cage_proofs = false), to measure what they save; "same
+// graph" then counts blueprints whose state graphs (states, removable and feasible-next parts)
+// are identical both ways.
 //
-//   bench_generate [--per-family N] [--max-parts P] [--seed S] [--time-limit SECONDS] [FAMILY...]
+//   bench_generate [--per-family N] [--max-parts P] [--seed S] [--time-limit SECONDS]
+//                  [--cage-baseline] [FAMILY...]
 //
 // Times are process CPU time (all threads, getrusage), the cost per core; wall time is printed
 // beside the enumeration's.
@@ -53,12 +57,14 @@ struct Enumeration {
   double wall_ms = 0;
 };
 
-Enumeration Enumerate(const geometry::Assembly& assembly, bool physics, double time_limit) {
+Enumeration Enumerate(const geometry::Assembly& assembly, bool physics, double time_limit,
+                      bool cage_proofs = true) {
   Enumeration e;
   const double cpu0 = CpuMs();
   const Stopwatch wall;
   disassembly::RemovalOptions removal;
   removal.use_physics = physics;
+  removal.cage_proofs = cage_proofs;
   const disassembly::PhysicsRemovalOracle oracle(assembly, removal);
   disassembly::PlannerOptions options;
   options.enumerate_all = true;
@@ -76,6 +82,9 @@ int Main(int argc, char** argv) {
   std::uint64_t seed = 1;
   double time_limit = 600;
   std::vector<std::string> family_names;
+  bool cage_baseline = false;
+  app.add_flag("--cage-baseline", cage_baseline,
+               "Enumerate once more without cage proofs, for comparison");
   app.add_option("--per-family", per_family, "Blueprints per family")
       ->capture_default_str()
       ->check(Positive());
@@ -106,16 +115,22 @@ int Main(int argc, char** argv) {
       "PlanDisassembly(enumerate_all), time limit %.0f s. \"sweeps only\" repeats it with "
       "use_physics = false; \"agrees\" counts blueprints where both find the same number of "
       "sequences. \"pushes\" = removals of the reported sequence that needed a pushed "
-      "simulation.\n\n",
-      per_family, static_cast<unsigned long long>(seed), max_parts, time_limit);
+      "simulation.%s\n\n",
+      per_family, static_cast<unsigned long long>(seed), max_parts, time_limit,
+      cage_baseline ? " \"no cage\" enumerates without cage proofs (cage_proofs = false); \"same "
+                      "graph\" counts blueprints whose state graphs are identical both ways."
+                    : "");
   std::printf(
       "| family | blueprints | parts min / median / max | generate ms | enumerate ms median / max "
       "| enumerate wall ms median | sequences median | solved | pushes / removals | sweeps only ms "
-      "median / max | sweeps only agrees | blueprints / s / core |\n"
-      "|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|\n");
+      "median / max | sweeps only agrees | blueprints / s / core |%s\n"
+      "|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|%s\n",
+      cage_baseline ? " cage proofs | no cage ms median / max | same graph |" : "",
+      cage_baseline ? "--:|--:|--:|" : "");
   for (generate::Family family : families) {
-    std::vector<double> parts, gen_ms, enum_ms, enum_wall, sequences, sweep_ms;
-    int solved = 0, agrees = 0, pushes = 0, removals = 0;
+    std::vector<double> parts, gen_ms, enum_ms, enum_wall, sequences, sweep_ms, nocage_ms;
+    int solved = 0, agrees = 0, pushes = 0, removals = 0, same_graph = 0;
+    std::size_t cage_proofs = 0;
     for (std::uint64_t k = 0; static_cast<int>(parts.size()) < per_family && k < 400; ++k) {
       const double cpu0 = CpuMs();
       const generate::Blueprint bp = generate::GenerateBlueprint(family, seed, k);
@@ -147,17 +162,40 @@ int Main(int argc, char** argv) {
                    bp.id.c_str(), bp.parts.size(), bp.variant.c_str(),
                    disassembly::ToString(full.result.status), full.result.num_sequences,
                    full.cpu_ms, sweeps.cpu_ms, sweeps.result.num_sequences);
+      cage_proofs += full.result.stats.cage_proofs;
+      if (cage_baseline) {
+        // A fresh load: the assembly caches each part's field, which the first run built.
+        const double reload0 = CpuMs();
+        const io::LoadedAssembly fresh = io::LoadAssembly(dir / bp.id);
+        const double reload_ms = CpuMs() - reload0;
+        const Enumeration plain = Enumerate(fresh.assembly, true, time_limit, false);
+        nocage_ms.push_back(reload_ms + plain.cpu_ms);
+        bool same = plain.result.status == full.result.status &&
+                    plain.result.states.size() == full.result.states.size();
+        for (std::size_t j = 0; same && j < full.result.states.size(); ++j) {
+          const disassembly::StateInfo& a = full.result.states[j];
+          const disassembly::StateInfo& b = plain.result.states[j];
+          same = a.parts == b.parts && a.removable == b.removable &&
+                 a.feasible_next == b.feasible_next;
+        }
+        same_graph += same;
+      }
       fs::remove_all(dir / bp.id);
     }
     const double per_blueprint = Median(gen_ms) + Median(enum_ms);
     std::printf(
         "| %s | %zu | %.0f / %.0f / %.0f | %.0f | %.0f / %.0f | %.0f | %.0f | %d / %zu | %d / %d | "
-        "%.0f / %.0f | %d / %zu | %.2f |\n",
+        "%.0f / %.0f | %d / %zu | %.2f |",
         generate::ToString(family), parts.size(),
         parts.empty() ? 0 : *std::min_element(parts.begin(), parts.end()), Median(parts),
         Max(parts), Median(gen_ms), Median(enum_ms), Max(enum_ms), Median(enum_wall),
         Median(sequences), solved, parts.size(), pushes, removals, Median(sweep_ms), Max(sweep_ms),
         agrees, parts.size(), per_blueprint > 0 ? 1000 / per_blueprint : 0);
+    if (cage_baseline) {
+      std::printf(" %zu | %.0f / %.0f | %d / %zu |", cage_proofs, Median(nocage_ms),
+                  Max(nocage_ms), same_graph, parts.size());
+    }
+    std::printf("\n");
     std::fflush(stdout);
   }
   std::error_code ec;

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include "assemble/disassembly/cage.h"
 #include "assemble/geometry/collision.h"
 #include "assemble/geometry/primitives.h"
 #include "tests/test_util.h"
@@ -126,10 +127,11 @@ struct Planned {
 // `table`: the assembly stands on a table (RemovalOptions::table). The known answers below that
 // let a part drop away downwards are for an assembly without one.
 Planned Plan(const Assembly& assembly, bool all, bool physics = false, bool table = true,
-             bool remember_attempts = true) {
+             bool remember_attempts = true, bool cage_proofs = true) {
   RemovalOptions options;
   options.use_physics = physics;
   options.table = table;
+  options.cage_proofs = cage_proofs;
   Planned planned;
   planned.oracle = std::make_unique<PhysicsRemovalOracle>(assembly, options);
   PlannerOptions planner;
@@ -539,6 +541,83 @@ TEST(DisassemblyTest, RememberedAttemptsGiveTheSameGraphWithFewerSimulations) {
   EXPECT_GT(with.result.stats.simulations_skipped, 0u);
   EXPECT_LT(with.result.stats.simulations, without.result.stats.simulations);
   ExpectPathsCollisionFree(assembly, *with.oracle, with.result);
+}
+
+// An open box (floor and four walls, 40 x 40 x 20 inside 48 x 48), an item inside it and a lid
+// over it, the lid `hole_radius` wide open in the middle (0: none).
+std::vector<std::pair<std::string, TriangleMesh>> BoxWithItem(double hole_radius) {
+  TriangleMesh box = Box({-24, -24, -4}, {24, 24, 0});
+  box.Append(Box({-24, -24, 0}, {-20, 24, 20}));
+  box.Append(Box({20, -24, 0}, {24, 24, 20}));
+  box.Append(Box({-20, -24, 0}, {20, -20, 20}));
+  box.Append(Box({-20, 20, 0}, {20, 24, 20}));
+  TriangleMesh lid = hole_radius > 0
+                         ? Moved(geometry::MakePlateWithHole({48, 48, 4}, hole_radius, 32),
+                                 {0, 0, 22.5})
+                         : Box({-24, -24, 20.5}, {24, 24, 24.5});
+  return {{"box", box}, {"item", Box({-10, -10, 0.5}, {10, 10, 12})}, {"lid", lid}};
+}
+
+TEST(CageGridTest, AnItemShutInABoxIsCagedUntilTheLidGoes) {
+  const Assembly assembly = testing::MakeWorldAssembly(BoxWithItem(0));
+  const std::size_t box = *assembly.FindPart("box"), item = *assembly.FindPart("item"),
+                    lid = *assembly.FindPart("lid");
+  const CageGrid cage(assembly, /*has_table=*/true, Eigen::Vector3d::UnitZ(), -4.0);
+  ASSERT_FALSE(cage.balls(item).empty());
+  // A ball inside the item: its centre is inside, and the ball does not cross the surface.
+  for (const CageGrid::Ball& ball : cage.balls(item)) {
+    EXPECT_GT(ball.radius, 2 * cage.cell_size());
+    EXPECT_TRUE((ball.center_W.array() - ball.radius > Eigen::Array3d(-10, -10, 0.5)).all());
+    EXPECT_TRUE((ball.center_W.array() + ball.radius < Eigen::Array3d(10, 10, 12)).all());
+  }
+  const std::optional<PartSet> shut = cage.Caged(item, Bit(box) | Bit(lid), 0.01);
+  ASSERT_TRUE(shut.has_value());
+  EXPECT_EQ(*shut, Bit(box) | Bit(lid));  // both close it
+  EXPECT_FALSE(cage.Caged(item, Bit(box), 0.01));  // open at the top
+  EXPECT_FALSE(cage.Caged(item, Bit(lid), 0.01));  // nothing around it
+  EXPECT_FALSE(cage.Caged(lid, Bit(box) | Bit(item), 0.01));  // the lid lifts off
+  // A slack as large as the ball gives no proof (a part that may sink that deep may get out).
+  EXPECT_FALSE(cage.Caged(item, Bit(box) | Bit(lid), 10.0));
+
+  // Without the table the box's floor still closes the bottom; the box itself sits on nothing.
+  const CageGrid floating(assembly, /*has_table=*/false, Eigen::Vector3d::UnitZ(), 0.0);
+  EXPECT_TRUE(floating.Caged(item, Bit(box) | Bit(lid), 0.01));
+  EXPECT_FALSE(floating.Caged(box, Bit(item) | Bit(lid), 0.01));
+}
+
+TEST(CageGridTest, AHoleNarrowerThanTheBallKeepsTheCageShut) {
+  // The balls are at most a sixteenth of the assembly's diagonal (about 4.3 here): through a hole
+  // of radius 2 no ball centre passes, through one of radius 9 every one does.
+  const Assembly narrow = testing::MakeWorldAssembly(BoxWithItem(2.0));
+  const Assembly wide = testing::MakeWorldAssembly(BoxWithItem(9.0));
+  const PartSet others = Bit(*narrow.FindPart("box")) | Bit(*narrow.FindPart("lid"));
+  const std::size_t item = *narrow.FindPart("item");
+  EXPECT_TRUE(CageGrid(narrow, true, Eigen::Vector3d::UnitZ(), -4.0).Caged(item, others, 0.01));
+  EXPECT_FALSE(CageGrid(wide, true, Eigen::Vector3d::UnitZ(), -4.0).Caged(item, others, 0.01));
+}
+
+TEST(DisassemblyTest, CageProofsGiveTheSameGraphWithFewerSimulations) {
+  // The item in the closed box fails every push until the lid is off: proved caged instead.
+  const Assembly assembly = testing::MakeWorldAssembly(BoxWithItem(0));
+  const Planned with = Plan(assembly, /*all=*/true, /*physics=*/true);
+  const Planned without = Plan(assembly, /*all=*/true, /*physics=*/true, /*table=*/true,
+                               /*remember_attempts=*/true, /*cage_proofs=*/false);
+  ASSERT_EQ(with.result.status, PlanStatus::kSolved) << with.result.message;
+  ASSERT_EQ(without.result.status, PlanStatus::kSolved) << without.result.message;
+  EXPECT_EQ(with.result.num_sequences, without.result.num_sequences);
+  ASSERT_EQ(with.result.states.size(), without.result.states.size());
+  for (std::size_t k = 0; k < with.result.states.size(); ++k) {
+    EXPECT_EQ(with.result.states[k].parts, without.result.states[k].parts);
+    EXPECT_EQ(with.result.states[k].removable, without.result.states[k].removable);
+    EXPECT_EQ(with.result.states[k].feasible_next, without.result.states[k].feasible_next);
+  }
+  EXPECT_EQ(with.result.sequence, without.result.sequence);
+  EXPECT_EQ(Names(assembly, with.result.sequence),
+            (std::set<std::string>{"box", "item", "lid"}));
+  EXPECT_EQ(assembly.part(with.result.sequence.back()).id, "lid");
+  EXPECT_EQ(without.result.stats.cage_proofs, 0u);
+  EXPECT_GT(with.result.stats.cage_proofs, 0u);
+  EXPECT_LT(with.result.stats.simulations, without.result.stats.simulations);
 }
 
 TEST(DisassemblyTest, AWorkLimitStopsAtTheSamePushOnOneOrTwoThreads) {

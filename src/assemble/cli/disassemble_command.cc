@@ -96,6 +96,7 @@ std::string DisassemblyToJson(const io::LoadedAssembly& loaded, const Disassembl
                 {"simulations", st.simulations},
                 {"sweeps_skipped", st.sweeps_skipped},
                 {"simulations_skipped", st.simulations_skipped},
+                {"cage_proofs", st.cage_proofs},
                 {"exec_rejections", st.exec_rejections},
                 {"numerical_warnings", st.numerical_warnings}};
   return j.dump(1) + "\n";
@@ -109,6 +110,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
     bool world_axes = false;
     bool no_physics = false;
     bool no_chain = false;
+    bool no_cage = false;
     bool round_screws_only = false;
     std::uint64_t seed = 1;
     double time_limit = 120;
@@ -134,6 +136,8 @@ Runner AddDisassembleCommand(CLI::App& app) {
   cmd->add_flag("--no-physics", args->no_physics, "Straight translations only (no simulation)");
   cmd->add_flag("--no-chain", args->no_chain,
                 "Single pushes only: no second push from where a push stopped");
+  cmd->add_flag("--no-cage", args->no_cage,
+                "Simulate the pushes of caged parts too (no cage proofs; the same answers, slower)");
   cmd->add_flag("--round-screws-only", args->round_screws_only,
                 "Screw pushes only about axes a part is nearly round about: faster, but misses "
                 "parts that a turn twists out (docs/architecture.md)");
@@ -161,6 +165,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
                                                   : disassembly::DirectionSet::kInertiaAxes;
     removal_options.use_physics = !args->no_physics;
     removal_options.chain_pushes = !args->no_chain;
+    removal_options.cage_proofs = !args->no_cage;
     if (args->round_screws_only) {
       removal_options.max_screw_anisotropy = disassembly::RemovalOptions::kRoundScrewsOnly;
     }
@@ -236,6 +241,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
                 st.cache_hits_failure);
     std::printf("memory     %zu sweeps and %zu simulations not run: remembered failures\n",
                 st.sweeps_skipped, st.simulations_skipped);
+    std::printf("cages      %zu parts proved caged: no push simulated\n", st.cage_proofs);
     if (contact_check) {
       std::printf("contacts   %zu removals rejected by the contact check (mu %.3g; %zu grasps, %zu "
                   "pushes accepted)\n",

@@ -1,4 +1,4 @@
 assemble_add_module(disassembly
-  SOURCES contact_check.cc planner.cc removal.cc
+  SOURCES cage.cc contact_check.cc planner.cc removal.cc
   PUBLIC_DEPS assemble::geometry assemble::contact
   PRIVATE_DEPS assemble::physics TBB::tbb)

@@ -191,6 +191,7 @@ class Search {
         result_->stats.simulations += static_cast<std::size_t>(r.simulations);
         result_->stats.sweeps_skipped += static_cast<std::size_t>(r.sweeps_skipped);
         result_->stats.simulations_skipped += static_cast<std::size_t>(r.simulations_skipped);
+        result_->stats.cage_proofs += r.caged ? 1 : 0;
         result_->stats.numerical_warnings += static_cast<std::size_t>(r.numerical_warnings);
         if (r.cancelled) continue;  // the limits stop the search below
         cache_.Store(job.part, job.others, effort, r, job.sweep_blockers);

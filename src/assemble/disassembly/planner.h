@@ -62,6 +62,7 @@ struct PlannerStats {
   std::size_t simulations = 0;
   std::size_t sweeps_skipped = 0;       ///< sweeps not run: remembered failures
   std::size_t simulations_skipped = 0;  ///< pushes not simulated: remembered failures
+  std::size_t cage_proofs = 0;  ///< questions whose pushes a cage proof made needless
   std::size_t exec_rejections = 0;   ///< removals the executability check refused
   std::size_t numerical_warnings = 0;
   double time_ms = 0;

@@ -13,6 +13,7 @@
 #include <optional>
 
 #include "assemble/common/error.h"
+#include "assemble/disassembly/cage.h"
 #include "assemble/common/log.h"
 #include "assemble/common/timer.h"
 #include "assemble/geometry/collision.h"
@@ -117,6 +118,7 @@ struct PhysicsRemovalOracle::Model {
   std::unique_ptr<std::atomic<std::int8_t>[]> revolves;
   std::vector<std::vector<double>> initial_overlap;  // [a][b], symmetric
   mutable physics::ContactSampleCache sample_cache;  // the pushes' contact samples, per part
+  std::unique_ptr<CageGrid> cage;                   // RemovalOptions::cage_proofs
 
   // Penetration of `moving` into `fixed` (and back) tolerated during a motion, on top of what
   // each sample already had at the start (see SampleMarch).
@@ -401,6 +403,9 @@ PhysicsRemovalOracle::PhysicsRemovalOracle(const Assembly& assembly, const Remov
       }
     }
   }
+  if (options.cage_proofs && options.use_physics) {
+    m.cage = std::make_unique<CageGrid>(assembly, m.has_table, m.up, m.table_height);
+  }
   // Overlaps already present at the assembled pose are allowed (measured, per pair).
   m.initial_overlap.assign(n, std::vector<double>(n, 0.0));
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
@@ -512,6 +517,22 @@ Removal PhysicsRemovalOracle::TryRemove(const RemovalRequest& request) const {
     }
   }
   if (!m.options.use_physics || request.effort == RemovalEffort::kTranslation) return failure;
+
+  // 2a. A caged part fails every push: say so without simulating any. The slack is the most any
+  //     sample may penetrate (tolerance plus the overlap it started with) and one tolerance more.
+  if (m.cage) {
+    double slack = m.parts[part].tolerance;
+    for (std::size_t s : Members(others)) {
+      slack = std::max(slack, m.Allowed(part, s) + m.initial_overlap[part][s]);
+    }
+    slack += m.parts[part].tolerance;
+    if (const std::optional<PartSet> cage = m.cage->Caged(part, others, slack)) {
+      // The cage alone makes the question fail, wherever its parts are all present.
+      failure.blockers = *cage;
+      failure.caged = true;
+      return failure;
+    }
+  }
 
   // 2. Pushes: force f = m e_j along each ± axis, alone and with a screw torque ± about e_j
   //    (torque scaled like the force: the moment about e_j times e_j per unit length), and for

@@ -35,6 +35,8 @@ struct Removal {
   /// Attempts not run because RemovalRequest::memory knew they fail (for statistics).
   int sweeps_skipped = 0;
   int simulations_skipped = 0;
+  /// The pushes were not run because CageGrid proved the part caged (for statistics).
+  bool caged = false;
   int numerical_warnings = 0;
   /// The attempt was cut short by RemovalRequest::cancelled: the answer means nothing and must
   /// not be cached.
@@ -130,6 +132,10 @@ struct RemovalOptions {
   double max_screw_anisotropy = 1;
   /// The value `--round-screws-only` sets.
   static constexpr double kRoundScrewsOnly = 0.1;
+  /// Before any push, try to prove the part caged (CageGrid: a ball inside it that cannot get
+  /// out while keeping clear of the others). A proof fails the question at once, against the
+  /// parts that close the cage; it never changes an answer, since a caged part has no removal.
+  bool cage_proofs = true;
   int samples_per_part = 4096;
   /// The assembly stands on a table: the plane through the blueprint's lowest point, normal to
   /// up. A removal may not take the part below it by more than the penetration tolerance (its

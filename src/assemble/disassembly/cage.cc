@@ -13,11 +13,11 @@
 namespace assemble::disassembly {
 namespace {
 
-constexpr double kCellsPerDiagonal = 128;     // grid resolution
-constexpr std::int64_t kMaxCells = 1 << 22;   // coarser cells beyond this many
+constexpr double kCellsPerDiagonal = 128;      // grid resolution
+constexpr std::int64_t kMaxCells = 1 << 22;    // coarser cells beyond this many
 constexpr double kMaxBallRelative = 1.0 / 16;  // balls are capped at this share of the diagonal
-constexpr std::size_t kMaxBalls = 6;          // balls tried per part
-constexpr double kMinBallCells = 2;           // smaller balls close no gap the grid can see
+constexpr std::size_t kMaxBalls = 6;           // balls tried per part
+constexpr double kMinBallCells = 2;            // smaller balls close no gap the grid can see
 
 // Squared Euclidean distance transform along one line (Felzenszwalb and Huttenlocher, "Distance
 // Transforms of Sampled Functions", 2012): d[i] = min_j (i - j)^2 + f[j]. `v`, `z` are scratch.

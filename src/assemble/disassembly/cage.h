@@ -31,7 +31,11 @@ namespace assemble::disassembly {
 /// 26-connected free cells from the ball's centre; reaching the grid's border (every part's box
 /// plus a margin) means no proof.
 ///
-/// Hand-written: no packaged library proves cages (OMPL and FCL plan or check single poses).
+/// Hand-written: no packaged library proves cages (OMPL and FCL plan or check single poses). The
+/// distance transform is hand-written too (40 lines): ITK has one but is a large new dependency,
+/// and OpenVDB's meshToVolume would need a band a ball wide (about ten cells each side) around
+/// every part at about 0.8 µs per band voxel, while this builds every part of a blueprint's grid
+/// in 24–63 ms (three corpus blueprints, both threads).
 class CageGrid {
  public:
   /// `has_table`, `up`, `table_height`: the plane a part may not go below (RemovalOptions::table).

@@ -13,9 +13,9 @@
 #include <optional>
 
 #include "assemble/common/error.h"
-#include "assemble/disassembly/cage.h"
 #include "assemble/common/log.h"
 #include "assemble/common/timer.h"
+#include "assemble/disassembly/cage.h"
 #include "assemble/geometry/collision.h"
 #include "assemble/geometry/mesh_penetration.h"
 #include "assemble/geometry/penetration.h"

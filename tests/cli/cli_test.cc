@@ -126,6 +126,37 @@ TEST(CliTest, DisassembleExitsOneWhenNoSequenceExists) {
                  "no such file or folder");
 }
 
+TEST(CliTest, DisassembleCountsCageProofsAndNoCageGivesTheSameGraph) {
+  // An item shut in a box by a lid: proved caged until the lid is off (RemovalOptions::cage_proofs).
+  TempDir dir;
+  const auto box = [](const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
+    return geometry::MakeBox(max - min).Transformed(
+        Eigen::Isometry3d(Eigen::Translation3d(0.5 * (min + max))));
+  };
+  geometry::TriangleMesh shell = box({-24, -24, -4}, {24, 24, 0});
+  shell.Append(box({-24, -24, 0}, {-20, 24, 20}));
+  shell.Append(box({20, -24, 0}, {24, 24, 20}));
+  shell.Append(box({-20, -24, 0}, {20, -20, 20}));
+  shell.Append(box({-20, 20, 0}, {20, 24, 20}));
+  testing::WriteObj(shell, dir / "box.obj");
+  testing::WriteObj(box({-10, -10, 0.5}, {10, 10, 12}), dir / "item.obj");
+  testing::WriteObj(box({-24, -24, 20.5}, {24, 24, 24.5}), dir / "lid.obj");
+  const auto run = [&](const std::string& flags, const std::string& json) {
+    const CommandResult r = RunCommand(Assemble("disassemble --all " + flags + " " +
+                                                dir.path().string() + " --json " +
+                                                (dir / json).string()));
+    EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+    return nlohmann::json::parse(testing::ReadFile(dir / json));
+  };
+  const nlohmann::json with = run("", "with.json");
+  const nlohmann::json without = run("--no-cage", "without.json");
+  EXPECT_GT(with["stats"]["cage_proofs"].get<int>(), 0);
+  EXPECT_EQ(without["stats"]["cage_proofs"].get<int>(), 0);
+  EXPECT_LT(with["stats"]["simulations"].get<int>(), without["stats"]["simulations"].get<int>());
+  EXPECT_EQ(with["enumeration"], without["enumeration"]);
+  EXPECT_EQ(with["sequence"], without["sequence"]);
+}
+
 TEST(CliTest, DisassembleWithContactsReportsAContactPerRemoval) {
   TempDir dir;
   const std::string beam = (testing::SourceDir() / "examples" / "beam").string();

@@ -517,6 +517,21 @@ TEST(AttemptMemoryTest, AFailureHoldsInEveryStateWithItsBlockers) {
   EXPECT_EQ(memory.KnownFailure(0, 3, 0b1000), PartSet{0});
 }
 
+// Both enumerations solved, with the same states, removable and feasible-next parts, sequence
+// count and first sequence: a shortcut that must not change any answer.
+void ExpectSameGraph(const DisassemblyResult& with, const DisassemblyResult& without) {
+  ASSERT_EQ(with.status, PlanStatus::kSolved) << with.message;
+  ASSERT_EQ(without.status, PlanStatus::kSolved) << without.message;
+  EXPECT_EQ(with.num_sequences, without.num_sequences);
+  ASSERT_EQ(with.states.size(), without.states.size());
+  for (std::size_t k = 0; k < with.states.size(); ++k) {
+    EXPECT_EQ(with.states[k].parts, without.states[k].parts);
+    EXPECT_EQ(with.states[k].removable, without.states[k].removable);
+    EXPECT_EQ(with.states[k].feasible_next, without.states[k].feasible_next);
+  }
+  EXPECT_EQ(with.sequence, without.sequence);
+}
+
 TEST(DisassemblyTest, RememberedAttemptsGiveTheSameGraphWithFewerSimulations) {
   // A pin locked by a cap in a cup on the table, and a block beside the cup: the cup and the pin
   // fail pushes in many states, against different neighbours.
@@ -527,16 +542,7 @@ TEST(DisassemblyTest, RememberedAttemptsGiveTheSameGraphWithFewerSimulations) {
   const Planned with = Plan(assembly, /*all=*/true, /*physics=*/true);
   const Planned without = Plan(assembly, /*all=*/true, /*physics=*/true, /*table=*/true,
                                /*remember_attempts=*/false);
-  ASSERT_EQ(with.result.status, PlanStatus::kSolved) << with.result.message;
-  ASSERT_EQ(without.result.status, PlanStatus::kSolved) << without.result.message;
-  EXPECT_EQ(with.result.num_sequences, without.result.num_sequences);
-  ASSERT_EQ(with.result.states.size(), without.result.states.size());
-  for (std::size_t k = 0; k < with.result.states.size(); ++k) {
-    EXPECT_EQ(with.result.states[k].parts, without.result.states[k].parts);
-    EXPECT_EQ(with.result.states[k].removable, without.result.states[k].removable);
-    EXPECT_EQ(with.result.states[k].feasible_next, without.result.states[k].feasible_next);
-  }
-  EXPECT_EQ(with.result.sequence, without.result.sequence);
+  ExpectSameGraph(with.result, without.result);
   EXPECT_EQ(without.result.stats.simulations_skipped, 0u);
   EXPECT_GT(with.result.stats.simulations_skipped, 0u);
   EXPECT_LT(with.result.stats.simulations, without.result.stats.simulations);
@@ -602,16 +608,7 @@ TEST(DisassemblyTest, CageProofsGiveTheSameGraphWithFewerSimulations) {
   const Planned with = Plan(assembly, /*all=*/true, /*physics=*/true);
   const Planned without = Plan(assembly, /*all=*/true, /*physics=*/true, /*table=*/true,
                                /*remember_attempts=*/true, /*cage_proofs=*/false);
-  ASSERT_EQ(with.result.status, PlanStatus::kSolved) << with.result.message;
-  ASSERT_EQ(without.result.status, PlanStatus::kSolved) << without.result.message;
-  EXPECT_EQ(with.result.num_sequences, without.result.num_sequences);
-  ASSERT_EQ(with.result.states.size(), without.result.states.size());
-  for (std::size_t k = 0; k < with.result.states.size(); ++k) {
-    EXPECT_EQ(with.result.states[k].parts, without.result.states[k].parts);
-    EXPECT_EQ(with.result.states[k].removable, without.result.states[k].removable);
-    EXPECT_EQ(with.result.states[k].feasible_next, without.result.states[k].feasible_next);
-  }
-  EXPECT_EQ(with.result.sequence, without.result.sequence);
+  ExpectSameGraph(with.result, without.result);
   EXPECT_EQ(Names(assembly, with.result.sequence),
             (std::set<std::string>{"box", "item", "lid"}));
   EXPECT_EQ(assembly.part(with.result.sequence.back()).id, "lid");

@@ -503,6 +503,31 @@ class ContactModel {
     }
   }
 
+  // The samples of a chunk that need a new lookup (travel.At(radius) has reached their key),
+  // in order, into `due`; the others only fold their key into *chunk_key (and their radius into
+  // *chunk_radius). A separate pass with no calls in it, so that the accumulators stay in
+  // registers: in the loop that also looks samples up, the calls forced them through memory and
+  // this scan was about a tenth of all the simulator's time.
+  static int DueSamples(const PairState& pair, const Chunk& chunk, const Travel& travel, int* due,
+                        double* chunk_key, double* chunk_radius = nullptr) {
+    const double* key = pair.key.data();
+    const double* radius = pair.radius.data();
+    double min_key = *chunk_key;
+    double max_radius = chunk_radius ? *chunk_radius : 0.0;
+    int num_due = 0;
+    for (int i = chunk.begin; i < chunk.end; ++i) {
+      if (travel.At(radius[i]) < key[i]) {
+        min_key = std::min(min_key, key[i]);
+        max_radius = std::max(max_radius, radius[i]);
+      } else {
+        due[num_due++] = i;
+      }
+    }
+    *chunk_key = min_key;
+    if (chunk_radius) *chunk_radius = max_radius;
+    return num_due;
+  }
+
   void EvaluateMovingInStatic(StaticState& s, const Isometry3d& X_WM, const Travel& travel,
                               bool measure_baseline, Evaluation* eval) {
     PairState& pair = s.moving_in_static;
@@ -520,12 +545,11 @@ class ContactModel {
         continue;
       }
       double chunk_key = std::numeric_limits<double>::infinity();
-      for (int i = chunk.begin; i < chunk.end; ++i) {
+      int due[kChunkSize];
+      const int num_due = DueSamples(pair, chunk, travel, due, &chunk_key);
+      for (int j = 0; j < num_due; ++j) {
+        const int i = due[j];
         const double r = pair.radius[i];
-        if (travel.At(r) < pair.key[i]) {
-          chunk_key = std::min(chunk_key, pair.key[i]);
-          continue;
-        }
         const Vector3d p_S = X_SM * moving_samples.points[i];
         const double box_distance = BoxDistance(s.box_S, p_S);
         if (box_distance > s.margin) {
@@ -567,12 +591,10 @@ class ContactModel {
       }
       double chunk_key = std::numeric_limits<double>::infinity();
       double chunk_radius = 0;
-      for (int i = chunk.begin; i < chunk.end; ++i) {
-        if (travel.At(pair.radius[i]) < pair.key[i]) {
-          chunk_key = std::min(chunk_key, pair.key[i]);
-          chunk_radius = std::max(chunk_radius, pair.radius[i]);
-          continue;
-        }
+      int due[kChunkSize];
+      const int num_due = DueSamples(pair, chunk, travel, due, &chunk_key, &chunk_radius);
+      for (int j = 0; j < num_due; ++j) {
+        const int i = due[j];
         const double com_distance = (s.samples_W[i] - com_W).norm();
         const Vector3d p_M = X_MW * s.samples_W[i];
         const double box_distance = BoxDistance(box_M_, p_M);

@@ -173,10 +173,14 @@ struct PhysicsRemovalOracle::Model {
   // plumber's block, where samples slide along bores.) Each sample marches alone, so the
   // few in contact take the small steps and the rest a handful of long ones (a sweep used to
   // step every sample by the smallest distance of all).
+  //
+  // `end_blocks`: another sample is already known to be blocked at `end`, so only a block
+  // before it counts, and a sample whose march reaches `end` itself stops there without the
+  // lookup (it could at best tie). In the sweeps that fail, 17 % of the lookups were that one.
   static double SampleMarch(const SignedDistanceField::Query& query,
                             const SignedDistanceField& field, const Eigen::AlignedBox3d& box,
                             double band, const Eigen::Vector3d& q0, const Eigen::Vector3d& dq,
-                            double end, double min_step, double allowed) {
+                            double end, bool end_blocks, double min_step, double allowed) {
     // The stretch of the line within the band around the field's box (a slab test): beyond it the
     // sample is farther than the band from the part and cannot block, so it starts there and stops
     // where it leaves (a line leaves a box once).
@@ -192,7 +196,9 @@ struct PhysicsRemovalOracle::Model {
       t_in = std::max(t_in, t1);
       t_out = std::min(t_out, t2);
     }
-    if (!(t_in <= t_out)) return std::numeric_limits<double>::infinity();
+    if (!(t_in <= t_out) || (end_blocks && t_in >= end)) {
+      return std::numeric_limits<double>::infinity();
+    }
     double allowance = 0;
     bool tracked = true;
     bool first = t_in == 0;  // starting inside the band: its allowance is measured there
@@ -224,6 +230,7 @@ struct PhysicsRemovalOracle::Model {
       first = false;
       if (t >= t_out) return std::numeric_limits<double>::infinity();
       t = std::min(t_out, t + std::max(step, min_step));
+      if (end_blocks && t >= end) return std::numeric_limits<double>::infinity();
     }
   }
 
@@ -277,7 +284,8 @@ struct PhysicsRemovalOracle::Model {
       const Eigen::Vector3d d_S = X_WS.linear().transpose() * d;
       for (const Eigen::Vector3d& p : m.samples) {
         const double t = SampleMarch(static_query, static_sdf, sd.bounds_P, band, X_SM * p, d_S,
-                                     std::min(end, blocked_at), min_step, allowed);
+                                     std::min(end, blocked_at), blocked_at <= end, min_step,
+                                     allowed);
         if (t < blocked_at) {
           blocked_at = t;
           blocker = s;
@@ -289,7 +297,8 @@ struct PhysicsRemovalOracle::Model {
       const Eigen::Vector3d d_M = -(X_start.linear().transpose() * d);
       for (const Eigen::Vector3d& p : sd.samples) {
         const double t = SampleMarch(*moving_query, moving_sdf, m.bounds_P, band, X_MS * p, d_M,
-                                     std::min(end, blocked_at), min_step, allowed);
+                                     std::min(end, blocked_at), blocked_at <= end, min_step,
+                                     allowed);
         if (t < blocked_at) {
           blocked_at = t;
           blocker = s;

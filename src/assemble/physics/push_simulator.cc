@@ -507,7 +507,8 @@ class ContactModel {
   // in order, into `due`; the others only fold their key into *chunk_key (and their radius into
   // *chunk_radius). A separate pass with no calls in it, so that the accumulators stay in
   // registers: in the loop that also looks samples up, the calls forced them through memory and
-  // this scan was about a tenth of all the simulator's time.
+  // this scan was about a tenth of all the simulator's time. `due` holds kChunkSize entries,
+  // the most a chunk has (MakeSampleSet).
   static int DueSamples(const PairState& pair, const Chunk& chunk, const Travel& travel, int* due,
                         double* chunk_key, double* chunk_radius = nullptr) {
     const double* key = pair.key.data();

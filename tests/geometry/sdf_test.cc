@@ -120,6 +120,43 @@ TEST(SdfTest, InterpolantIsContinuousAcrossLeafBoundaries) {
   EXPECT_GT(compared, 120);
 }
 
+// A lookup finds its voxels through a table of the grid's 8³ blocks (a leaf, or the tile that
+// fills the block) and through OpenVDB's accessor beyond the table. Every kind of cell reads the
+// field: far outside (beyond every leaf), deep inside (interior tiles), straddling two leaves
+// and within one.
+TEST(SdfTest, LookupsReadTheFieldInLeavesTilesAndBeyond) {
+  const Eigen::Vector3d size(2, 1, 0.5);
+  const TriangleMesh box = MakeBox(size);
+  SdfOptions options;
+  options.voxel_size = 0.01;
+  const auto field = SignedDistanceField::Build(box, options, nullptr);
+  const SignedDistanceField::Query query(*field);
+  for (const Eigen::Vector3d& far : {Eigen::Vector3d(5, 0, 0), Eigen::Vector3d(-3, 2, -7)}) {
+    const SdfSample s = query.Evaluate(far);
+    EXPECT_FALSE(s.in_band) << far.transpose();
+    EXPECT_GE(s.distance, 0.98 * field->exterior_band()) << far.transpose();
+  }
+  for (const Eigen::Vector3d& deep : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.6, -0.2, 0.05)}) {
+    const SdfSample s = query.Evaluate(deep);
+    EXPECT_FALSE(s.in_band) << deep.transpose();
+    EXPECT_LE(s.distance, -0.98 * field->interior_band()) << deep.transpose();
+  }
+  // Near the +x face, along y: cells in one leaf and cells across leaf boundaries (every 8 voxels).
+  int straddling = 0, within = 0;
+  for (double y = -0.4; y <= 0.4; y += 0.0037) {
+    for (const double x : {0.996, 1.0, 1.004}) {
+      const Eigen::Vector3d p(x, y, 0.0123);
+      const SdfSample s = query.Evaluate(p);
+      EXPECT_TRUE(s.in_band) << p.transpose();
+      EXPECT_NEAR(s.distance, BoxSdf(p, size / 2), 0.5 * options.voxel_size) << p.transpose();
+      const auto cell = static_cast<int>(std::floor(y / options.voxel_size));
+      ((cell & 7) == 7 ? straddling : within) += 1;
+    }
+  }
+  EXPECT_GT(straddling, 10);
+  EXPECT_GT(within, 100);
+}
+
 TEST(SdfTest, DefaultVoxelIsRelativeToSize) {
   const TriangleMesh box = MakeBox({300, 400, 0.1});  // diagonal 500.00001
   const auto field = SignedDistanceField::Build(box, SdfOptions{}, nullptr);

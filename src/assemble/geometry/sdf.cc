@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
+#include <vector>
 
 #include <meshoptimizer.h>
 #include <openvdb/openvdb.h>
@@ -15,8 +16,70 @@
 
 namespace assemble::geometry {
 
+using Leaf = openvdb::FloatGrid::TreeType::LeafNodeType;
+
+// The grid, and a dense table of its 8³ blocks over the box of its leaves: each block's leaf, or
+// the value and state of the tile or background that fills it (a block without a leaf lies in
+// one tile, since tiles are whole child slots of the internal nodes). A lookup then finds its
+// block by index instead of walking the tree through the accessor: the accessor's walks, for
+// the third of the cells whose corners straddle leaves, were 11 % of a labelling's time. The
+// values read are the grid's own, so every lookup returns the same as through the accessor.
+// Hand-written: OpenVDB's trees and accessors have no such flat index (NanoVDB's is a tree too).
 struct SignedDistanceField::Grid {
   openvdb::FloatGrid::Ptr grid;
+  struct Block {
+    const Leaf* leaf = nullptr;
+    float value = 0;
+    bool active = false;
+  };
+  openvdb::Coord origin;  // lowest block, in blocks (leaf origin / 8)
+  openvdb::Coord dims{0, 0, 0};
+  std::vector<Block> blocks;  // x-major
+
+  void BuildBlockTable() {
+    constexpr openvdb::Int32 kDim = static_cast<openvdb::Int32>(Leaf::DIM);
+    blocks.clear();
+    dims = openvdb::Coord(0, 0, 0);
+    const openvdb::FloatGrid::TreeType& tree = grid->tree();
+    if (tree.leafCount() == 0) return;
+    openvdb::Coord lo = openvdb::Coord::max(), hi = openvdb::Coord::min();
+    for (auto it = tree.cbeginLeaf(); it; ++it) {
+      const openvdb::Coord b = BlockOf(it->origin());
+      lo.minComponent(b);
+      hi.maxComponent(b);
+    }
+    origin = lo;
+    dims = hi - lo + openvdb::Coord(1, 1, 1);
+    blocks.assign(static_cast<std::size_t>(dims.x()) * dims.y() * dims.z(), Block{});
+    const openvdb::FloatGrid::ConstAccessor accessor = grid->getConstAccessor();
+    for (int x = 0; x < dims.x(); ++x) {
+      for (int y = 0; y < dims.y(); ++y) {
+        for (int z = 0; z < dims.z(); ++z) {
+          const openvdb::Coord b = origin + openvdb::Coord(x, y, z);
+          const openvdb::Coord first(b.x() * kDim, b.y() * kDim, b.z() * kDim);
+          Block& block = blocks[Index(x, y, z)];
+          block.leaf = tree.probeConstLeaf(first);
+          if (block.leaf == nullptr) block.active = accessor.probeValue(first, block.value);
+        }
+      }
+    }
+  }
+  static openvdb::Coord BlockOf(const openvdb::Coord& xyz) {
+    return openvdb::Coord(xyz.x() >> Leaf::LOG2DIM, xyz.y() >> Leaf::LOG2DIM,
+                          xyz.z() >> Leaf::LOG2DIM);
+  }
+  std::size_t Index(int x, int y, int z) const {
+    return (static_cast<std::size_t>(x) * dims.y() + y) * dims.z() + z;
+  }
+  // The block holding voxel xyz, or null outside the table.
+  const Block* Find(const openvdb::Coord& xyz) const {
+    const openvdb::Coord b = BlockOf(xyz) - origin;
+    if (b.x() < 0 || b.y() < 0 || b.z() < 0 || b.x() >= dims.x() || b.y() >= dims.y() ||
+        b.z() >= dims.z()) {
+      return nullptr;
+    }
+    return &blocks[Index(b.x(), b.y(), b.z())];
+  }
 };
 
 struct SignedDistanceField::Query::Accessor {
@@ -179,6 +242,7 @@ std::shared_ptr<const SignedDistanceField> SignedDistanceField::Build(
       }
     }
   }
+  grid->BuildBlockTable();
   return field;
 }
 
@@ -226,11 +290,12 @@ SdfSample SignedDistanceField::Query::EvaluateInGrid(const Eigen::Vector3d& p) c
   // A cell whose corners are all in one 8³ leaf (7 positions in 8 along each axis: 343 of 512)
   // reads them from it by offset (one tree lookup instead of eight); the rest, and tiles, go
   // through the accessor.
-  using Leaf = openvdb::FloatGrid::TreeType::LeafNodeType;
   constexpr openvdb::Int32 kLast = static_cast<openvdb::Int32>(Leaf::DIM) - 1;
   const bool one_leaf =
       (c.x() & kLast) != kLast && (c.y() & kLast) != kLast && (c.z() & kLast) != kLast;
-  const Leaf* leaf = one_leaf ? accessor_->accessor.probeConstLeaf(c) : nullptr;
+  const Grid& grid = *field_->grid_;
+  const Grid::Block* block = one_leaf ? grid.Find(c) : nullptr;
+  const Leaf* leaf = block != nullptr ? block->leaf : nullptr;
   if (leaf != nullptr) {
     const openvdb::Index base_offset = Leaf::coordToOffset(c);
     for (int i = 0; i < 2; ++i) {
@@ -247,8 +312,19 @@ SdfSample SignedDistanceField::Query::EvaluateInGrid(const Eigen::Vector3d& p) c
     for (int i = 0; i < 2; ++i) {
       for (int j = 0; j < 2; ++j) {
         for (int k = 0; k < 2; ++k) {
+          const openvdb::Coord corner = c.offsetBy(i, j, k);
+          const Grid::Block* b = grid.Find(corner);
           float value;
-          all_active &= accessor_->accessor.probeValue(c.offsetBy(i, j, k), value);
+          if (b == nullptr) {  // beyond every leaf: a tile or the background
+            all_active &= accessor_->accessor.probeValue(corner, value);
+          } else if (b->leaf != nullptr) {
+            const openvdb::Index offset = Leaf::coordToOffset(corner);
+            all_active &= b->leaf->isValueOn(offset);
+            value = b->leaf->getValue(offset);
+          } else {
+            all_active &= b->active;
+            value = b->value;
+          }
           d[i][j][k] = value;
         }
       }

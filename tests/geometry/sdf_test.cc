@@ -157,6 +157,33 @@ TEST(SdfTest, LookupsReadTheFieldInLeavesTilesAndBeyond) {
   EXPECT_GT(within, 100);
 }
 
+// A field whose box holds more 8³ blocks than the lookup table may have (a thin rod along the
+// diagonal of a large box, at a fine voxel) gets no table: its lookups go through OpenVDB's
+// accessor and read the same field.
+TEST(SdfTest, AFieldTooLargeForTheBlockTableIsReadThroughTheAccessor) {
+  TriangleMesh rod = MakeCylinder(0.05, 17.0, 24);  // along z, centred
+  const Eigen::Vector3d axis = Eigen::Vector3d::Ones().normalized();
+  const Eigen::Matrix3d R =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), axis).toRotationMatrix();
+  for (Eigen::Vector3d& v : rod.vertices) v = R * v;
+  SdfOptions options;
+  options.voxel_size = 0.01;  // the box is about 980 voxels a side: 2 M blocks
+  const auto field = SignedDistanceField::Build(rod, options, nullptr);
+  const SignedDistanceField::Query query(*field);
+  const Eigen::Vector3d across = axis.cross(Eigen::Vector3d::UnitX()).normalized();
+  for (double s = -7; s <= 7; s += 0.73) {
+    for (const double r : {0.045, 0.05, 0.055}) {  // within half a voxel of the surface
+      const Eigen::Vector3d p = s * axis + r * across;
+      const SdfSample sample = query.Evaluate(p);
+      EXPECT_TRUE(sample.in_band) << p.transpose();
+      EXPECT_NEAR(sample.distance, r - 0.05, 0.005) << p.transpose();
+    }
+    const SdfSample far = query.Evaluate(s * axis + 1.0 * across);
+    EXPECT_FALSE(far.in_band);
+    EXPECT_GT(far.distance, 0);
+  }
+}
+
 TEST(SdfTest, DefaultVoxelIsRelativeToSize) {
   const TriangleMesh box = MakeBox({300, 400, 0.1});  // diagonal 500.00001
   const auto field = SignedDistanceField::Build(box, SdfOptions{}, nullptr);

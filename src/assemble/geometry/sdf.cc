@@ -34,7 +34,8 @@ struct SignedDistanceField::Grid {
   };
   openvdb::Coord origin;  // lowest block, in blocks (leaf origin / 8)
   openvdb::Coord dims{0, 0, 0};
-  std::vector<Block> blocks;  // x-major
+  std::vector<Block> blocks;  // x-major; empty: no table (too large)
+  static constexpr double kMaxBlocks = 1 << 20;  // 16 MB of table
 
   void BuildBlockTable() {
     constexpr openvdb::Int32 kDim = static_cast<openvdb::Int32>(Leaf::DIM);
@@ -48,8 +49,13 @@ struct SignedDistanceField::Grid {
       lo.minComponent(b);
       hi.maxComponent(b);
     }
+    const openvdb::Coord span = hi - lo + openvdb::Coord(1, 1, 1);
+    // At the default 256 voxels a diagonal a part has at most 33³ blocks; a far finer voxel
+    // (SdfOptions::voxel_size) could make the dense table larger than the sparse grid, and then
+    // it is not built and every lookup goes through the accessor.
+    if (static_cast<double>(span.x()) * span.y() * span.z() > kMaxBlocks) return;
     origin = lo;
-    dims = hi - lo + openvdb::Coord(1, 1, 1);
+    dims = span;
     blocks.assign(static_cast<std::size_t>(dims.x()) * dims.y() * dims.z(), Block{});
     const openvdb::FloatGrid::ConstAccessor accessor = grid->getConstAccessor();
     for (int x = 0; x < dims.x(); ++x) {
@@ -294,8 +300,13 @@ SdfSample SignedDistanceField::Query::EvaluateInGrid(const Eigen::Vector3d& p) c
   const bool one_leaf =
       (c.x() & kLast) != kLast && (c.y() & kLast) != kLast && (c.z() & kLast) != kLast;
   const Grid& grid = *field_->grid_;
-  const Grid::Block* block = one_leaf ? grid.Find(c) : nullptr;
-  const Leaf* leaf = block != nullptr ? block->leaf : nullptr;
+  const Leaf* leaf = nullptr;
+  if (one_leaf && grid.blocks.empty()) {
+    leaf = accessor_->accessor.probeConstLeaf(c);
+  } else if (one_leaf) {
+    const Grid::Block* block = grid.Find(c);
+    leaf = block != nullptr ? block->leaf : nullptr;
+  }
   if (leaf != nullptr) {
     const openvdb::Index base_offset = Leaf::coordToOffset(c);
     for (int i = 0; i < 2; ++i) {

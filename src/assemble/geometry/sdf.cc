@@ -24,7 +24,7 @@ using Leaf = openvdb::FloatGrid::TreeType::LeafNodeType;
 // block by index instead of walking the tree through the accessor: the accessor's walks, for
 // the third of the cells whose corners straddle leaves, were 11 % of a labelling's time. The
 // values read are the grid's own, so every lookup returns the same as through the accessor.
-// Hand-written: OpenVDB's trees and accessors have no such flat index (NanoVDB's is a tree too).
+// Hand-written: OpenVDB's trees and accessors have no such flat index.
 struct SignedDistanceField::Grid {
   openvdb::FloatGrid::Ptr grid;
   struct Block {
@@ -294,8 +294,9 @@ SdfSample SignedDistanceField::Query::EvaluateInGrid(const Eigen::Vector3d& p) c
   double d[2][2][2];
   bool all_active = true;
   // A cell whose corners are all in one 8³ leaf (7 positions in 8 along each axis: 343 of 512)
-  // reads them from it by offset (one tree lookup instead of eight); the rest, and tiles, go
-  // through the accessor.
+  // reads them from it by offset; the rest read corner by corner. Either finds its leaves (or
+  // tiles) in the block table (Grid); only a field without a table, and corners beyond every
+  // leaf, go through the accessor.
   constexpr openvdb::Int32 kLast = static_cast<openvdb::Int32>(Leaf::DIM) - 1;
   const bool one_leaf =
       (c.x() & kLast) != kLast && (c.y() & kLast) != kLast && (c.z() & kLast) != kLast;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "assemble/geometry/mesh_clean.h"
+#include "assemble/geometry/primitives.h"
 
 namespace assemble::testing {
 namespace fs = std::filesystem;
@@ -115,6 +116,24 @@ geometry::Assembly MakeWorldAssembly(
   }
   return geometry::Assembly(name, std::move(parts), geometry::Units::kMillimeter,
                             Eigen::Vector3d::UnitZ());
+}
+
+std::vector<std::pair<std::string, geometry::TriangleMesh>> ItemInClosedBox(double hole_radius) {
+  const auto box = [](const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
+    return geometry::MakeBox(max - min)
+        .Transformed(Eigen::Isometry3d(Eigen::Translation3d(0.5 * (min + max))));
+  };
+  geometry::TriangleMesh shell = box({-24, -24, -4}, {24, 24, 0});
+  shell.Append(box({-24, -24, 0}, {-20, 24, 20}));
+  shell.Append(box({20, -24, 0}, {24, 24, 20}));
+  shell.Append(box({-20, -24, 0}, {20, -20, 20}));
+  shell.Append(box({-20, 20, 0}, {20, 24, 20}));
+  geometry::TriangleMesh lid =
+      hole_radius > 0
+          ? geometry::MakePlateWithHole({48, 48, 4}, hole_radius, 32)
+                .Transformed(Eigen::Isometry3d(Eigen::Translation3d(0, 0, 22.5)))
+          : box({-24, -24, 20.5}, {24, 24, 24.5});
+  return {{"box", shell}, {"item", box({-10, -10, 0.5}, {10, 10, 12})}, {"lid", lid}};
 }
 
 }  // namespace assemble::testing

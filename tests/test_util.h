@@ -58,6 +58,11 @@ geometry::Assembly MakeWorldAssembly(
     std::vector<std::pair<std::string, geometry::TriangleMesh>> meshes,
     const std::string& name = "test");
 
+/// An open box (floor and four walls, 40 x 40 x 20 inside, 48 x 48 outside) with an item inside
+/// it and a lid over it, `hole_radius` wide open in the middle (0: none), as the parts "box",
+/// "item" and "lid" in world coordinates: the item is caged until the lid goes.
+std::vector<std::pair<std::string, geometry::TriangleMesh>> ItemInClosedBox(double hole_radius);
+
 }  // namespace assemble::testing
 
 /// Expects `statement` to throw `exception_type` whose what() contains `substring`.

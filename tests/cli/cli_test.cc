@@ -127,20 +127,12 @@ TEST(CliTest, DisassembleExitsOneWhenNoSequenceExists) {
 }
 
 TEST(CliTest, DisassembleCountsCageProofsAndNoCageGivesTheSameGraph) {
-  // An item shut in a box by a lid: proved caged until the lid is off (RemovalOptions::cage_proofs).
+  // An item shut in a box by a lid: proved caged until the lid is off
+  // (RemovalOptions::cage_proofs).
   TempDir dir;
-  const auto box = [](const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
-    return geometry::MakeBox(max - min).Transformed(
-        Eigen::Isometry3d(Eigen::Translation3d(0.5 * (min + max))));
-  };
-  geometry::TriangleMesh shell = box({-24, -24, -4}, {24, 24, 0});
-  shell.Append(box({-24, -24, 0}, {-20, 24, 20}));
-  shell.Append(box({20, -24, 0}, {24, 24, 20}));
-  shell.Append(box({-20, -24, 0}, {20, -20, 20}));
-  shell.Append(box({-20, 20, 0}, {20, 24, 20}));
-  testing::WriteObj(shell, dir / "box.obj");
-  testing::WriteObj(box({-10, -10, 0.5}, {10, 10, 12}), dir / "item.obj");
-  testing::WriteObj(box({-24, -24, 20.5}, {24, 24, 24.5}), dir / "lid.obj");
+  for (const auto& [name, mesh] : testing::ItemInClosedBox(0)) {
+    testing::WriteObj(mesh, dir / (name + ".obj"));
+  }
   const auto run = [&](const std::string& flags, const std::string& json) {
     const CommandResult r = RunCommand(Assemble("disassemble --all " + flags + " " +
                                                 dir.path().string() + " --json " +

@@ -549,23 +549,8 @@ TEST(DisassemblyTest, RememberedAttemptsGiveTheSameGraphWithFewerSimulations) {
   ExpectPathsCollisionFree(assembly, *with.oracle, with.result);
 }
 
-// An open box (floor and four walls, 40 x 40 x 20 inside 48 x 48), an item inside it and a lid
-// over it, the lid `hole_radius` wide open in the middle (0: none).
-std::vector<std::pair<std::string, TriangleMesh>> BoxWithItem(double hole_radius) {
-  TriangleMesh box = Box({-24, -24, -4}, {24, 24, 0});
-  box.Append(Box({-24, -24, 0}, {-20, 24, 20}));
-  box.Append(Box({20, -24, 0}, {24, 24, 20}));
-  box.Append(Box({-20, -24, 0}, {20, -20, 20}));
-  box.Append(Box({-20, 20, 0}, {20, 24, 20}));
-  TriangleMesh lid = hole_radius > 0
-                         ? Moved(geometry::MakePlateWithHole({48, 48, 4}, hole_radius, 32),
-                                 {0, 0, 22.5})
-                         : Box({-24, -24, 20.5}, {24, 24, 24.5});
-  return {{"box", box}, {"item", Box({-10, -10, 0.5}, {10, 10, 12})}, {"lid", lid}};
-}
-
 TEST(CageGridTest, AnItemShutInABoxIsCagedUntilTheLidGoes) {
-  const Assembly assembly = testing::MakeWorldAssembly(BoxWithItem(0));
+  const Assembly assembly = testing::MakeWorldAssembly(testing::ItemInClosedBox(0));
   const std::size_t box = *assembly.FindPart("box"), item = *assembly.FindPart("item"),
                     lid = *assembly.FindPart("lid");
   const CageGrid cage(assembly, /*has_table=*/true, Eigen::Vector3d::UnitZ(), -4.0);
@@ -594,8 +579,8 @@ TEST(CageGridTest, AnItemShutInABoxIsCagedUntilTheLidGoes) {
 TEST(CageGridTest, AHoleNarrowerThanTheBallKeepsTheCageShut) {
   // The balls are at most a sixteenth of the assembly's diagonal (about 4.3 here): through a hole
   // of radius 2 no ball centre passes, through one of radius 9 every one does.
-  const Assembly narrow = testing::MakeWorldAssembly(BoxWithItem(2.0));
-  const Assembly wide = testing::MakeWorldAssembly(BoxWithItem(9.0));
+  const Assembly narrow = testing::MakeWorldAssembly(testing::ItemInClosedBox(2.0));
+  const Assembly wide = testing::MakeWorldAssembly(testing::ItemInClosedBox(9.0));
   const PartSet others = Bit(*narrow.FindPart("box")) | Bit(*narrow.FindPart("lid"));
   const std::size_t item = *narrow.FindPart("item");
   EXPECT_TRUE(CageGrid(narrow, true, Eigen::Vector3d::UnitZ(), -4.0).Caged(item, others, 0.01));
@@ -604,7 +589,7 @@ TEST(CageGridTest, AHoleNarrowerThanTheBallKeepsTheCageShut) {
 
 TEST(DisassemblyTest, CageProofsGiveTheSameGraphWithFewerSimulations) {
   // The item in the closed box fails every push until the lid is off: proved caged instead.
-  const Assembly assembly = testing::MakeWorldAssembly(BoxWithItem(0));
+  const Assembly assembly = testing::MakeWorldAssembly(testing::ItemInClosedBox(0));
   const Planned with = Plan(assembly, /*all=*/true, /*physics=*/true);
   const Planned without = Plan(assembly, /*all=*/true, /*physics=*/true, /*table=*/true,
                                /*remember_attempts=*/true, /*cage_proofs=*/false);

@@ -136,17 +136,11 @@ void CageGrid::Build(std::size_t i) const {
   pc.size = hi - pc.lo;
   const std::int64_t total = static_cast<std::int64_t>(pc.size.x()) * pc.size.y() * pc.size.z();
   if (total <= 0) return;
-  const auto local = [&](const Eigen::Vector3i& c) {
-    const Eigen::Vector3i l = c - pc.lo;
-    return (static_cast<std::int64_t>(l.z()) * pc.size.y() + l.y()) * pc.size.x() + l.x();
-  };
   std::vector<std::uint8_t> occupied(static_cast<std::size_t>(total), 0);
   const auto mark = [&](const Eigen::Vector3d& p_W) {
-    const Eigen::Vector3i c = cell_of(p_W);
-    if ((c.array() >= pc.lo.array()).all() && (c.array() < hi.array()).all()) {
-      occupied[local(c)] = 1;
-    }
+    if (const std::int64_t l = pc.Local(cell_of(p_W)); l >= 0) occupied[l] = 1;
   };
+  const Eigen::Isometry3d X_PW = part.X_WP.inverse();
   // Cells that hold a point of the part: its surface samples (about four per cell of area) and
   // vertices, then, for a closed part, the cells whose centre is inside.
   const double area = part.mesh.SurfaceArea();
@@ -161,12 +155,11 @@ void CageGrid::Build(std::size_t i) const {
   if (closed) {
     inside.assign(static_cast<std::size_t>(total), 0);
     const geometry::SignedDistanceField::Query query(geometry.sdf());
-    const Eigen::Isometry3d X_PW = part.X_WP.inverse();
     for (int z = own_lo.z(); z < own_hi.z(); ++z) {
       for (int y = own_lo.y(); y < own_hi.y(); ++y) {
         for (int x = own_lo.x(); x < own_hi.x(); ++x) {
           if (query.Distance(X_PW * Center(x, y, z)) < 0) {
-            const std::int64_t l = local({x, y, z});
+            const std::int64_t l = pc.Local({x, y, z});
             occupied[l] = 1;
             inside[l] = 1;
           }
@@ -191,7 +184,6 @@ void CageGrid::Build(std::size_t i) const {
   }
   std::stable_sort(candidates.begin(), candidates.end(),
                    [](const auto& a, const auto& b) { return a.first > b.first; });
-  const Eigen::Isometry3d X_PW = part.X_WP.inverse();
   std::vector<Eigen::Vector3i> picked;
   for (const auto& [d2, k] : candidates) {
     if (pc.balls.size() >= kMaxBalls) break;
@@ -247,10 +239,8 @@ std::optional<PartSet> CageGrid::Caged(std::size_t part, PartSet others, double 
     const auto free = [&](int x, int y, int z) {
       if (has_table_ && up_.dot(Center(x, y, z)) + up_extent < floor) return false;
       for (const Obstacle& o : obstacles) {
-        const Eigen::Vector3i l = Eigen::Vector3i(x, y, z) - o.cells->lo;
-        if ((l.array() < 0).any() || (l.array() >= o.cells->size.array()).any()) continue;
-        const std::int64_t k = (static_cast<std::int64_t>(l.z()) * o.cells->size.y() + l.y()) *
-                                   o.cells->size.x() + l.x();
+        const std::int64_t k = o.cells->Local({x, y, z});
+        if (k < 0) continue;
         if (o.cells->squared[static_cast<std::size_t>(k)] < reach2) {
           blockers |= Bit(o.index);
           return false;
@@ -258,10 +248,8 @@ std::optional<PartSet> CageGrid::Caged(std::size_t part, PartSet others, double 
       }
       return true;
     };
-    const int sx = static_cast<int>(ball.cell % dims_.x());
-    const int sy = static_cast<int>((ball.cell / dims_.x()) % dims_.y());
-    const int sz = static_cast<int>(ball.cell / (static_cast<std::int64_t>(dims_.x()) * dims_.y()));
-    if (!free(sx, sy, sz)) continue;  // the others overlap the part: no proof from this ball
+    const Eigen::Vector3i start = Cell(ball.cell);
+    if (!free(start.x(), start.y(), start.z())) continue;  // the others overlap the part: no proof from this ball
     blockers = 0;
     state[ball.cell] = 1;
     touched.push_back(ball.cell);
@@ -270,9 +258,8 @@ std::optional<PartSet> CageGrid::Caged(std::size_t part, PartSet others, double 
     while (!stack.empty() && !escaped) {
       const std::int64_t k = stack.back();
       stack.pop_back();
-      const int x = static_cast<int>(k % dims_.x());
-      const int y = static_cast<int>((k / dims_.x()) % dims_.y());
-      const int z = static_cast<int>(k / (static_cast<std::int64_t>(dims_.x()) * dims_.y()));
+      const Eigen::Vector3i cell = Cell(k);
+      const int x = cell.x(), y = cell.y(), z = cell.z();
       if (x == 0 || y == 0 || z == 0 || x == dims_.x() - 1 || y == dims_.y() - 1 ||
           z == dims_.z() - 1) {
         escaped = true;

@@ -63,6 +63,12 @@ class CageGrid {
     Eigen::Vector3i size = Eigen::Vector3i::Zero();
     std::vector<std::uint16_t> squared;  // squared centre distance (cells) to the part, clamped
     std::vector<Ball> balls;
+    // Index of grid cell c in the local box, or -1 outside it.
+    std::int64_t Local(const Eigen::Vector3i& c) const {
+      const Eigen::Vector3i l = c - lo;
+      if ((l.array() < 0).any() || (l.array() >= size.array()).any()) return -1;
+      return (static_cast<std::int64_t>(l.z()) * size.y() + l.y()) * size.x() + l.x();
+    }
   };
   // Builds a part's cells, distance transform and balls on first use (thread-safe): a part with
   // no ball never needs its neighbours' transforms, and most questions never reach the pushes.
@@ -70,6 +76,10 @@ class CageGrid {
   void Build(std::size_t part) const;
   std::int64_t Index(int x, int y, int z) const {
     return (static_cast<std::int64_t>(z) * dims_.y() + y) * dims_.x() + x;
+  }
+  Eigen::Vector3i Cell(std::int64_t index) const {  // the inverse of Index
+    return {static_cast<int>(index % dims_.x()), static_cast<int>((index / dims_.x()) % dims_.y()),
+            static_cast<int>(index / (static_cast<std::int64_t>(dims_.x()) * dims_.y()))};
   }
   Eigen::Vector3d Center(int x, int y, int z) const {
     return origin_ + h_ * Eigen::Vector3d(x + 0.5, y + 0.5, z + 0.5);

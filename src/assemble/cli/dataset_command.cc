@@ -77,8 +77,8 @@ Runner AddDatasetCommand(CLI::App& app) {
   cmd->add_flag("--round-screws-only", [&o](std::int64_t) {
                   o.max_screw_anisotropy = disassembly::RemovalOptions::kRoundScrewsOnly;
                 },
-                "Screw pushes only about axes a part is nearly round about: 1.45x faster, but "
-                "misses parts that a turn twists out (2 of the 1,000 corpus blueprints)");
+                "Screw pushes only about axes a part is nearly round about: about 1.13x faster, "
+                "but misses parts that a turn twists out (2 of the 1,000 corpus blueprints)");
   return [args] {
     dataset::BuildOptions options = args->options;
     for (const std::string& c : args->corpus) options.corpus.emplace_back(c);

@@ -127,9 +127,9 @@ struct RemovalOptions {
   /// (n >= 3: a hex nut, a square nut, a gear), has s0 = s1; a panel, a bracket or a bar about
   /// any of its axes does not, and a screw torque mostly only jams it in its seat. 1 or more
   /// (the default): screws about every axis. 0.1 labelled the 1,000-blueprint corpus with
-  /// 12 % less CPU (1.45x on 40 of its blueprints before the cage proofs and the faster lookups),
-  /// but it loses the removals where a screw push twists a part out: 2 of the 1,000 (an L
-  /// bracket turned out from under a side cover) lost 908 of their 2,268 sequences.
+  /// 12 % less CPU (its 40-blueprint sample's enumerations were 1.45x faster), but it loses
+  /// the removals where a screw push twists a part out: 2 of the 1,000 (an L bracket turned
+  /// out from under a side cover) lost 908 of their 2,268 sequences.
   double max_screw_anisotropy = 1;
   /// The value `--round-screws-only` sets.
   static constexpr double kRoundScrewsOnly = 0.1;

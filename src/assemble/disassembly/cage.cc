@@ -249,7 +249,8 @@ std::optional<PartSet> CageGrid::Caged(std::size_t part, PartSet others, double 
       return true;
     };
     const Eigen::Vector3i start = Cell(ball.cell);
-    if (!free(start.x(), start.y(), start.z())) continue;  // the others overlap the part: no proof from this ball
+    // The others overlap the part here: no proof from this ball.
+    if (!free(start.x(), start.y(), start.z())) continue;
     blockers = 0;
     state[ball.cell] = 1;
     touched.push_back(ball.cell);

@@ -160,7 +160,8 @@ TEST(CliTest, DisassembleWithContactsReportsAContactPerRemoval) {
   ASSERT_EQ(j["removals"].size(), 4u);
   for (const auto& removal : j["removals"]) {
     const std::string kind = removal["contact"]["kind"];
-    EXPECT_TRUE(kind == "grasp" || kind == "push") << removal["contact"].dump();
+    EXPECT_TRUE(kind == "grasp" || kind == "suction" || kind == "push")
+        << removal["contact"].dump();
     if (kind == "grasp") {
       EXPECT_EQ(removal["contact"]["points"].size(), 2u);
       EXPECT_GT(removal["contact"]["quality"].get<double>(), 0);
@@ -180,6 +181,29 @@ TEST(CliTest, DisassembleWithContactsReportsAContactPerRemoval) {
                                      " " + beam)),
                  "field 'max_opening'");
   EXPECT_EQ(RunCommand(Assemble("disassemble --mu 0.3 " + beam)).exit_code, 2);  // needs --contacts
+  // A tool file: a suction-only cell (a cup narrower than the beam's 1.27 wide bars) lifts every
+  // part by suction.
+  testing::WriteFile(dir / "cup.json", R"({"tools": [{"kind": "suction", "cup_radius": 0.4}]})");
+  const CommandResult cup = RunCommand(Assemble("disassemble --contacts --tools " +
+                                                (dir / "cup.json").string() + " " + beam));
+  EXPECT_EQ(cup.exit_code, 0) << cup.out << cup.err;
+  EXPECT_NE(cup.out.find("0 grasps, 7 suction holds, 0 pushes accepted"), std::string::npos)
+      << cup.out;
+  // Bad tool files: one line naming the file and the problem, exit 2.
+  const std::pair<const char*, const char*> bad_tools[] = {
+      {R"({"tools": [{"kind": "suction"}]})", "needs its 'cup_radius'"},
+      {R"({"tools": [{"kind": "gripper", "max_opening": -1}]})", "max_opening"},
+      {R"({"tools": [{"kind": "suction", "cup_radius": 1, "stem_length": -3}]})", "stem_length"},
+      {R"({"tools": [{"kind": "vacuum-gripper", "cup_radius": 1}]})", "unknown tool kind"},
+      {R"({"tools": []})", "no tools"},
+  };
+  for (const auto& [text, what] : bad_tools) {
+    testing::WriteFile(dir / "bad-tools.json", text);
+    ExpectBadInput(RunCommand(Assemble("plan " + beam + " -o " + (dir / "never").string() +
+                                       " --tools " + (dir / "bad-tools.json").string())),
+                   what);
+    EXPECT_FALSE(std::filesystem::exists(dir / "never" / "plan.json"));
+  }
 }
 
 TEST(CliTest, ContactsListsRankedGraspsAndThePushFallback) {

@@ -19,8 +19,11 @@ using testing::ExpectBadInput;
 using testing::RunCommand;
 
 // Plans `assembly` into `out`, then verifies it; returns the plan's JSON.
-nlohmann::json PlanAndVerify(const std::filesystem::path& assembly, const std::filesystem::path& out) {
-  const CommandResult plan = RunCommand(Assemble("plan " + assembly.string() + " -o " + out.string()));
+nlohmann::json PlanAndVerify(const std::filesystem::path& assembly, const std::filesystem::path& out,
+                             const std::string& flags = "") {
+  const CommandResult plan = RunCommand(
+      Assemble("plan " + assembly.string() + " -o " + out.string() + (flags.empty() ? "" : " ") +
+               flags));
   EXPECT_EQ(plan.exit_code, 0) << plan.out << plan.err;
   EXPECT_NE(plan.out.find("step  part"), std::string::npos) << plan.out;  // the step table
   EXPECT_NE(plan.out.find("time       sequence"), std::string::npos) << plan.out;
@@ -51,8 +54,10 @@ TEST(PlanCliTest, AThinWallRestsUprightWhenOnlyThatLeavesAGraspUpToItsPlace) {
   // A 180 × 6 × 100 wall set upright in a rim on a 200 × 60 × 20 plate. Lying flat (its most
   // stable placement) it can be picked only by its 6 mm edges across its 100 mm height (180 is
   // beyond the gripper's opening of half the assembly's diagonal), and with those fingers it
-  // cannot be set upright: the lower one would be in the plate. So it rests on its long edge
-  // (tipping angle atan(3 / 50) = 3.4°), the plan says so, and takes it by its faces from above.
+  // cannot be set upright: the lower one would be in the plate. So a gripper-only cell rests it
+  // on its long edge (tipping angle atan(3 / 50) = 3.4°), the plan says so, and takes it by its
+  // faces from above. With a suction cup (the default cell) it lies flat, and the cup on its top
+  // face carries it: the placement is chosen for the tool that can insert it.
   const testing::TempDir dir;
   const std::filesystem::path folder = dir / "wall";
   std::filesystem::create_directories(folder);
@@ -69,8 +74,8 @@ TEST(PlanCliTest, AThinWallRestsUprightWhenOnlyThatLeavesAGraspUpToItsPlace) {
   plate.Append(box({90.5, -3.5, 0}, {96, 3.5, 10}));
   testing::WriteObj(plate, folder / "plate.obj");
   testing::WriteObj(box({-90, -3, 0}, {90, 3, 100}), folder / "wall.obj");
-  const CommandResult plan =
-      RunCommand(Assemble("plan " + folder.string() + " -o " + (dir / "out").string()));
+  const CommandResult plan = RunCommand(
+      Assemble("plan " + folder.string() + " -o " + (dir / "out").string() + " --no-suction"));
   EXPECT_EQ(plan.exit_code, 0) << plan.out << plan.err;
   EXPECT_NE(plan.out.find("resting    part wall: "), std::string::npos) << plan.out;
   EXPECT_NE(plan.out.find("tips over at 3.4°"), std::string::npos) << plan.out;
@@ -85,6 +90,15 @@ TEST(PlanCliTest, AThinWallRestsUprightWhenOnlyThatLeavesAGraspUpToItsPlace) {
   EXPECT_EQ(wall["contact"]["kind"], "grasp");
   // Resting upright: the part's z axis (the third column of the first pose) points up.
   EXPECT_NEAR(std::abs(wall["path"][0][2][2].get<double>()), 1, 1e-9);
+
+  const nlohmann::json flat = PlanAndVerify(folder, dir / "suction");
+  const nlohmann::json& held = flat["steps"][1];
+  EXPECT_EQ(held["contact"]["kind"], "suction");
+  // Lying flat: the part's z axis lies in the table's plane.
+  EXPECT_NEAR(held["path"][0][2][2].get<double>(), 0, 1e-9);
+  // The cup on a broad face (normal ±y in the part frame), within its rated force.
+  EXPECT_NEAR(std::abs(held["contact"]["normal"][1].get<double>()), 1, 1e-6);
+  EXPECT_LE(held["contact"]["utilisation"].get<double>(), 1);
 }
 
 TEST(PlanCliTest, VerifyReportsAViolationWithItsStepAndExitsOne) {
@@ -182,28 +196,39 @@ INSTANTIATE_TEST_SUITE_P(Shared, RealPlanTest,
                          FolderTestName);
 
 // The IKEA bookcase's back panel (397 x 452 x 3.6 mm) is wider both ways than the hand opens
-// and tips over on its edge: it waits in a holder, and the plan says so; with --no-holders it
-// lies flat, where no grasp can take it, and that step has no contact.
+// and tips over on its edge. By default (no holders, a suction cup) it lies flat and the cup
+// carries it; with only the gripper it lies flat where no grasp can take it, and that step has no
+// contact; with only the gripper and --holders it waits in a holder, and the plan says so.
 class HolderRealPlanTest : public SharedAssemblyTest {};
 
-TEST_P(HolderRealPlanTest, ThePanelWaitsInAHolderUnlessHoldersAreRefused) {
+TEST_P(HolderRealPlanTest, ThePanelIsCarriedBySuctionOrWaitsInAHolder) {
   const testing::TempDir dir;
-  const nlohmann::json plan = PlanAndVerify(folder(), dir.path() / "held");
   const auto status_of = [](const nlohmann::json& p, const std::string& id) {
     for (const nlohmann::json& part : p["assembly"]["parts"]) {
       if (part["id"] == id) return part.value("resting_status", std::string("?"));
     }
     return std::string("missing");
   };
-  EXPECT_EQ(status_of(plan, "5"), "in a holder");
-  for (const nlohmann::json& part : plan["assembly"]["parts"]) {
-    if (part["id"] != "5") {
-      EXPECT_NE(part["resting_status"], "in a holder") << part["id"];
+  const auto contact_of = [](const nlohmann::json& p, const std::string& id) {
+    for (const nlohmann::json& step : p["steps"]) {
+      if (step["part"] == id) return step["contact"].value("kind", std::string("?"));
     }
+    return std::string("missing");
+  };
+  const nlohmann::json plan = PlanAndVerify(folder(), dir.path() / "default");
+  EXPECT_EQ(status_of(plan, "5"), "computed");
+  EXPECT_EQ(contact_of(plan, "5"), "suction");
+  for (const nlohmann::json& part : plan["assembly"]["parts"]) {
+    EXPECT_NE(part["resting_status"], "in a holder") << part["id"];
   }
+
+  const nlohmann::json held = PlanAndVerify(folder(), dir.path() / "held", "--no-suction --holders");
+  EXPECT_EQ(status_of(held, "5"), "in a holder");
+  EXPECT_EQ(contact_of(held, "5"), "grasp");
+
   const CommandResult refused = RunCommand(Assemble("plan " + folder().string() + " -o " +
                                                     (dir.path() / "refused").string() +
-                                                    " --no-holders"));
+                                                    " --no-suction"));
   EXPECT_EQ(refused.exit_code, 1) << refused.out << refused.err;
   EXPECT_NE(refused.out.find("part 5: no stable hull face leaves a grasp"), std::string::npos)
       << refused.out;

@@ -162,6 +162,7 @@ TEST(ContactPlannerTest, TheTableRejectsGraspsReachingBelowIt) {
       testing::MakeAssembly({{"tile", Box({-1, -1, -0.005}, {1, 1, 0.005})}});
   ContactOptions options;
   options.allow_push = false;
+  options.suction.reset();  // a gripper-only cell (a cup on its top face would carry it)
   ContactPlanner planner(options, 6.0);
   ContactQuery q;
   q.part = &assembly.geometry(0);
@@ -290,7 +291,7 @@ TEST_F(PegInHoleTest, TheLazyRankingIsExactlyTheRankingOfEveryEpsilon) {
   const Gripper gripper = ResolveGripper(options.gripper, 6.0);
   for (std::size_t part : {0u, 1u}) {
     SCOPED_TRACE(assembly_.part(part).id);
-    const PartContactModel model(assembly_.geometry(part), gripper, options);
+    const PartContactModel model(assembly_.geometry(part), gripper, std::nullopt, options);
     const geometry::TriangleMesh& mesh = assembly_.part(part).mesh;
     const double spacing = std::sqrt(mesh.SurfaceArea() / model.samples().size());
     AntipodalStats eager_stats;
@@ -344,7 +345,7 @@ TEST(ContactPlannerTest, AMotionInPiecesChecksItsPiecesOnly) {
   const Eigen::Isometry3d lifted_placed(Eigen::Translation3d(5, 0, 0.5));
   q.motion_W = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.5)),
                 lifted_placed, placed};
-  q.grasps_only = true;
+  q.holds_only = true;
   const ContactResult joined = planner.Plan(q);
   EXPECT_EQ(joined.status, ContactStatus::kNone);
   EXPECT_EQ(joined.grasps_hit_motion, joined.grasps_tried - joined.grasps_hit_table -
@@ -369,7 +370,7 @@ TEST(ContactPlannerTest, AMotionInPiecesChecksItsPiecesOnly) {
   t.table_height = -0.005;
   t.motion_W = StraightMotion({0.5, 0, 0});
   for (int variant = 0; variant < 3; ++variant) {
-    t.grasps_only = variant == 1;
+    t.holds_only = variant == 1;
     if (variant == 2) {
       t.motion_W.push_back(Eigen::Isometry3d(Eigen::Translation3d(3, 0, 0)));
       t.jumps = {t.motion_W.size() - 1};

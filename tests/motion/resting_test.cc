@@ -193,6 +193,7 @@ TEST(RestingTest, ANarrowPlacementIsTakenOnlyWhenNoStableOneLeavesAGraspAndItSta
     return std::abs((R_WP * Eigen::Vector3d::UnitZ()).dot(up)) > 0.99;
   };
   RestingOptions options;
+  options.holder_fallback = true;  // a cell with a holder
   options.graspable = [&](std::size_t part, const Eigen::Matrix3d& R_WP) {
     return part != panel || standing(R_WP);  // a gripper that takes the panel only upright
   };

@@ -10,6 +10,7 @@
 
 #include "assemble/common/error.h"
 #include "assemble/geometry/primitives.h"
+#include "assemble/io/assembly_loader.h"
 #include "assemble/io/mesh_reader.h"
 #include "assemble/plan/pipeline.h"
 #include "assemble/plan/viewer.h"
@@ -32,7 +33,9 @@ TEST(PhysicsSequencerTest, ItsContactCheckUsesASharedPlannerOnlyWithTheSameOptio
   const geometry::Assembly& assembly = f->assembly;
   contact::ContactOptions options;
   PhysicsSequencer sequencer(disassembly::RemovalOptions{}, disassembly::PlannerOptions{}, options);
-  const auto same = std::make_shared<const contact::ContactPlanner>(options, assembly.Diagonal());
+  // The same options once the assembly's units are filled in (RunPipeline's planner has them).
+  const auto same = std::make_shared<const contact::ContactPlanner>(
+      contact::ForAssembly(options, assembly), assembly.Diagonal());
   sequencer.ShareContactPlanner(same);
   const SequenceResult first = sequencer.Sequence(assembly);
   ASSERT_TRUE(first.solved) << first.message;
@@ -84,7 +87,9 @@ TEST(RunPipelineTest, ARestingPlacementIsCheckedForAGraspAwayFromTheAssemblySite
       return out;
     }
   } sequencer;
-  const PipelineResult result = RunPipeline(assembly, sequencer, PipelineOptions{});
+  PipelineOptions options;
+  options.contact.suction.reset();  // the grasps are the point here (a cup would take the top)
+  const PipelineResult result = RunPipeline(assembly, sequencer, options);
   ASSERT_EQ(result.plan.sequence, (std::vector<std::size_t>{0, 1}));
   for (const std::string& warning : result.resting_warnings) {
     EXPECT_NE(warning.rfind("part tile:", 0), 0u) << warning;
@@ -100,6 +105,61 @@ TEST(RunPipelineTest, ARestingPlacementIsCheckedForAGraspAwayFromTheAssemblySite
   EXPECT_FALSE(j["assembly"]["parts"][1].contains("resting_note"));
   EXPECT_EQ(result.steps[1].contact_status, contact::ContactStatus::kGrasp)
       << result.steps[1].contact_reason;
+}
+
+// The bundled beam with both tools: every step can be held by a grasp and by the suction cup.
+// With tool changes free, each step takes its better hold by HoldScore; with changes dear, one
+// tool serves every step; a plan of one tool's cell uses only that tool.
+TEST(RunPipelineTest, EachStepsToolIsChosenByQualityAndToolChanges) {
+  const io::LoadedAssembly loaded =
+      io::LoadAssembly((assemble::testing::SourceDir() / "examples" / "beam").string());
+  const geometry::Assembly& assembly = loaded.assembly;
+  const auto plan_with = [&](double change_cost, bool suction) {
+    PipelineOptions options;
+    options.contact.tool_change_cost = change_cost;
+    if (!suction) options.contact.suction.reset();
+    PhysicsSequencer sequencer(disassembly::RemovalOptions{}, disassembly::PlannerOptions{},
+                               options.contact);
+    return RunPipeline(assembly, sequencer, options);
+  };
+  const auto tool = [](PlanContact::Kind kind) {
+    return kind == PlanContact::Kind::kSuction ? 1 : 0;
+  };
+  const PipelineResult free = plan_with(0, true);
+  ASSERT_EQ(free.status, PipelineResult::Status::kComplete) << free.message;
+  contact::ContactOptions options;
+  const contact::ContactPlanner planner(contact::ForAssembly(options, assembly),
+                                        assembly.Diagonal());
+  std::size_t both = 0;
+  for (std::size_t k = 0; k < free.steps.size(); ++k) {
+    const contact::ContactReport& choices = free.steps[k].choices;
+    if (choices.grasps.empty() || choices.suction.status != contact::ContactStatus::kSuction) {
+      continue;
+    }
+    ++both;
+    const double best_epsilon =
+        planner.Model(assembly.geometry(free.plan.steps[k].part)).RankedPair(0)->epsilon;
+    const double grasp = contact::HoldScore(choices.grasps[0], best_epsilon);
+    const double suction = contact::HoldScore(choices.suction, best_epsilon);
+    EXPECT_EQ(free.plan.steps[k].contact.kind,
+              suction > grasp ? PlanContact::Kind::kSuction : PlanContact::Kind::kGrasp)
+        << "step " << k << ": grasp " << grasp << ", suction " << suction;
+  }
+  EXPECT_GT(both, 2u);
+  const PipelineResult dear = plan_with(100, true);
+  ASSERT_EQ(dear.status, PipelineResult::Status::kComplete) << dear.message;
+  for (const PlanStep& step : dear.plan.steps) {
+    EXPECT_EQ(tool(step.contact.kind), tool(dear.plan.steps[0].contact.kind));
+  }
+  const PipelineResult gripper_only = plan_with(0, false);
+  for (const PlanStep& step : gripper_only.plan.steps) {
+    EXPECT_NE(step.contact.kind, PlanContact::Kind::kSuction);
+  }
+  EXPECT_FALSE(gripper_only.plan.suction);
+  const nlohmann::json j = nlohmann::json::parse(PlanToJson(free.plan));
+  EXPECT_EQ(j["tools"], nlohmann::json::array({"gripper", "suction"}));
+  EXPECT_TRUE(j.contains("suction"));
+  EXPECT_TRUE(j.contains("loads"));
 }
 
 TEST(PlanTest, WritesPlanJsonAndMeshesThatReadBack) {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "assemble/common/error.h"
+#include "assemble/contact/suction.h"
 #include "tests/plan/plan_fixture.h"
 #include "tests/test_util.h"
 
@@ -119,6 +120,83 @@ TEST(VerifyTest, PushesNeedTheForceInsideTheConePushingInward) {
   EXPECT_FALSE(Mentions(VerifyEdited(edit_push({1, 0.1, 0})), "push force"));
   EXPECT_TRUE(Mentions(VerifyEdited(edit_push({-1, 0, 0})), "push force", 1));  // pulls
   EXPECT_TRUE(Mentions(VerifyEdited(edit_push({1, 1, 0})), "push force", 1));   // 45°
+}
+
+// The fixture's block held by a 4 mm suction cup on its top face (its centre at the block's
+// origin, 5 mm above the centre of mass): writes the plan, lets `edit` change its JSON,
+// verifies it.
+VerifyReport VerifySuctionEdited(const std::function<void(json&)>& edit) {
+  return VerifyEdited([&](json& j) {
+    contact::SuctionParams params;
+    params.cup_radius = 4;
+    params.stem_radius = 1.5;
+    params.stem_length = 30;
+    params.cup_height = 3;
+    params.flange_radius = 6;
+    params.flange_thickness = 4;
+    const contact::SuctionCup cup = contact::ResolveSuctionCup(params, 50, 1e-3, 0.01);
+    j["suction"] = {{"cup_radius", cup.cup_radius},         {"cup_height", cup.cup_height},
+                    {"compliance", cup.compliance},         {"stem_radius", cup.stem_radius},
+                    {"stem_length", cup.stem_length},       {"flange_radius", cup.flange_radius},
+                    {"flange_thickness", cup.flange_thickness}, {"standoff", cup.standoff},
+                    {"rated_force", cup.vacuum_force},      {"mu", cup.mu},
+                    {"safety_factor", cup.safety_factor}};
+    j["loads"] = {{"density", 1000}, {"acceleration", 4.9}, {"metres_per_unit", 1e-3}};
+    const Eigen::Isometry3d X_PC = contact::SuctionFrame({0, 0, 5}, {0, 0, 1});
+    json pose = json::array();
+    for (int r = 0; r < 4; ++r) {
+      pose.push_back(json::array());
+      for (int c = 0; c < 4; ++c) pose[r].push_back(X_PC.matrix()(r, c));
+    }
+    j["steps"][1]["contact"] = {{"kind", "suction"}, {"mu", 0.5},     {"point", {0.0, 0.0, 5.0}},
+                                {"normal", {0.0, 0.0, 1.0}}, {"quality", 0.9},
+                                {"utilisation", 0.1}, {"cup_pose", pose}};
+    edit(j);
+  });
+}
+
+TEST(VerifyTest, ASuctionCupMustSealHoldAndClear) {
+  const VerifyReport held = VerifySuctionEdited([](json&) {});
+  EXPECT_TRUE(held.ok()) << Describe(held);
+  // Moved to the top face's edge: half the lip hangs in the air.
+  const VerifyReport edge = VerifySuctionEdited([](json& j) {
+    json& c = j["steps"][1]["contact"];
+    c["point"] = {4.0, 0.0, 5.0};
+    c["cup_pose"][0][3] = 4.0;
+  });
+  EXPECT_TRUE(Mentions(edge, "does not seal", 1)) << Describe(edge);
+  // Steel blocks a thousand times heavier (1 kg of "steel" at 10^6 kg/m³): the cup, rated
+  // 0.75 N, cannot lift it.
+  const VerifyReport heavy = VerifySuctionEdited([](json& j) { j["loads"]["density"] = 1e6; });
+  EXPECT_TRUE(Mentions(heavy, "cannot hold the part", 1)) << Describe(heavy);
+  // A cup pose that does not face the surface at the point.
+  const VerifyReport turned = VerifySuctionEdited([](json& j) {
+    json& pose = j["steps"][1]["contact"]["cup_pose"];
+    for (int r = 0; r < 3; ++r) pose[r][2] = pose[r][2].get<double>() * -1;
+    for (int r = 0; r < 3; ++r) pose[r][1] = pose[r][1].get<double>() * -1;
+  });
+  EXPECT_TRUE(Mentions(turned, "cup pose is not at the point", 1)) << Describe(turned);
+  EXPECT_TRUE(Mentions(turned, "suction cup overlaps the part", 1)) << Describe(turned);
+  // On the block's side, facing −x, the cup's flange sweeps through the plate at the insertion.
+  const VerifyReport low = VerifySuctionEdited([](json& j) {
+    const Eigen::Isometry3d X_PC = contact::SuctionFrame({-5, 0, -3}, {-1, 0, 0});
+    json& c = j["steps"][1]["contact"];
+    c["point"] = {-5.0, 0.0, -3.0};
+    c["normal"] = {-1.0, 0.0, 0.0};
+    for (int r = 0; r < 4; ++r) {
+      for (int k = 0; k < 4; ++k) c["cup_pose"][r][k] = X_PC.matrix()(r, k);
+    }
+  });
+  EXPECT_TRUE(Mentions(low, "the suction cup hits \"plate\"", 1) ||
+              Mentions(low, "the suction cup goes below the table", 1) ||
+              Mentions(low, "does not seal", 1))
+      << Describe(low);
+  // A suction contact in a plan that has no cup.
+  const VerifyReport no_cup = VerifySuctionEdited([](json& j) {
+    j.erase("suction");
+    j.erase("loads");
+  });
+  EXPECT_TRUE(Mentions(no_cup, "cannot be checked", 1)) << Describe(no_cup);
 }
 
 TEST(VerifyTest, TheSequenceMustCoverEveryPartOnce) {

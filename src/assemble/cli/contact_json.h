@@ -8,7 +8,8 @@
 namespace assemble::cli {
 
 /// A contact in the plan format's shape (docs/formats.md): part-frame points and normals; a grasp
-/// with its ε, width and gripper pose, a push with its force and residual, none with its reason.
+/// with its ε, width and gripper pose, a suction hold with its point, normal, utilisation and cup
+/// pose, a push with its force and residual, none with its reason.
 inline nlohmann::json ContactToJson(const contact::ContactResult& c) {
   nlohmann::json j = {{"kind", contact::ToString(c.status)}};
   if (c.status == contact::ContactStatus::kGrasp) {
@@ -17,6 +18,12 @@ inline nlohmann::json ContactToJson(const contact::ContactResult& c) {
     j["quality"] = c.quality;
     j["width"] = c.width;
     j["gripper_pose"] = io::internal::PoseToJson(c.X_PG);
+  } else if (c.status == contact::ContactStatus::kSuction) {
+    j["point"] = io::internal::ToJson(c.points_P[0]);
+    j["normal"] = io::internal::ToJson(c.normals_P[0]);
+    j["quality"] = c.quality;
+    j["utilisation"] = c.utilisation;
+    j["cup_pose"] = io::internal::PoseToJson(c.X_PC);
   } else if (c.status == contact::ContactStatus::kPush) {
     j["point"] = io::internal::ToJson(c.points_P[0]);
     j["normal"] = io::internal::ToJson(c.normals_P[0]);

@@ -8,6 +8,7 @@
 
 #include "assemble/contact/gripper.h"
 #include "assemble/contact/contact_planner.h"
+#include "assemble/contact/tools.h"
 
 namespace assemble::cli {
 
@@ -16,11 +17,13 @@ namespace assemble::cli {
 struct ContactArgs {
   double mu = 0.2;
   std::string gripper_path;
+  std::string tools_path;
+  bool no_suction = false;
   CLI::Option* mu_option = nullptr;       ///< set by AddContactOptions
   CLI::Option* gripper_option = nullptr;  ///< set by AddContactOptions
 };
 
-/// Adds --mu and --gripper. `prefix` starts their help ("With --contacts: " for disassemble).
+/// Adds --mu, --gripper, --tools and --no-suction. `prefix` starts their help ("With --contacts: " for disassemble).
 inline void AddContactOptions(CLI::App* cmd, ContactArgs* args, const std::string& prefix = "") {
   const auto help = [&prefix](std::string text) {
     if (prefix.empty()) text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
@@ -33,14 +36,24 @@ inline void AddContactOptions(CLI::App* cmd, ContactArgs* args, const std::strin
   args->gripper_option = cmd->add_option(
       "--gripper", args->gripper_path,
       help("gripper description (JSON; fields and defaults in docs/formats.md)"));
+  CLI::Option* tools = cmd->add_option(
+      "--tools", args->tools_path,
+      help("the cell's tools (JSON, assemble-tools/1: a gripper and/or a suction cup, docs/"
+           "formats.md; default: both, sized to the assembly)"));
+  CLI::Option* no_suction = cmd->add_flag(
+      "--no-suction", args->no_suction, help("the cell has no suction cup, only the gripper"));
+  tools->excludes(args->gripper_option);
+  tools->excludes(no_suction);
 }
 
-/// The contact options the arguments give: the gripper file when one is named, with --mu on top
-/// when it was given.
+/// The contact options the arguments give: the tool file, or the gripper file and the default
+/// suction cup (none with --no-suction), with --mu on top of the gripper's when it was given.
 inline contact::ContactOptions ToContactOptions(const ContactArgs& args, std::uint64_t seed) {
   contact::ContactOptions options;
   options.seed = seed;
+  if (!args.tools_path.empty()) options = contact::LoadToolsFile(args.tools_path, options);
   if (!args.gripper_path.empty()) options.gripper = contact::LoadGripperFile(args.gripper_path);
+  if (args.no_suction) options.suction.reset();
   if (args.mu_option != nullptr && args.mu_option->count() > 0) options.gripper.mu = args.mu;
   return options;
 }

@@ -145,6 +145,16 @@ Runner AddContactsCommand(CLI::App& app) {
     } else {
       std::printf("\ngrasps     none feasible\n");
     }
+    const contact::ContactResult& suction = report.suction;
+    if (suction.status == contact::ContactStatus::kSuction) {
+      std::printf("\nsuction    point %s normal %s, utilisation %.3g (%zu of %zu samples hold the "
+                  "weight, %zu of those checked do not seal, %zu collide)\n",
+                  Vec(suction.points_P[0]).c_str(), Dir(suction.normals_P[0]).c_str(),
+                  suction.utilisation, suction.suction_candidates, model.samples().size(),
+                  suction.suction_no_seal, suction.suction_rejected);
+    } else {
+      std::printf("\nsuction    none: %s\n", suction.reason.c_str());
+    }
     const contact::ContactResult& push = report.push;
     if (push.status == contact::ContactStatus::kPush) {
       std::printf("\npush       point %s normal %s force %s, residual %.3g (%zu of %zu samples within "
@@ -159,6 +169,8 @@ Runner AddContactsCommand(CLI::App& app) {
                 best.status == contact::ContactStatus::kNone ? (": " + best.reason).c_str()
                 : best.status == contact::ContactStatus::kGrasp
                     ? fmt::format(" (epsilon {:.4g})", best.quality).c_str()
+                : best.status == contact::ContactStatus::kSuction
+                    ? fmt::format(" (utilisation {:.3g})", best.utilisation).c_str()
                     : fmt::format(" (residual {:.3g})", best.quality).c_str());
     std::printf("time       sequence %.1f ms, contacts %.1f ms (part model %.1f ms)\n", sequence_ms,
                 contact_ms, model.build_ms());
@@ -176,6 +188,7 @@ Runner AddContactsCommand(CLI::App& app) {
                      {"path", path}};
       j["grasps"] = json::array();
       for (const contact::ContactResult& g : report.grasps) j["grasps"].push_back(ContactToJson(g));
+      j["suction"] = ContactToJson(suction);
       j["push"] = ContactToJson(push);
       j["best"] = ContactToJson(best);
       j["stats"] = {{"seed", args->seed},
@@ -183,6 +196,8 @@ Runner AddContactsCommand(CLI::App& app) {
                     {"samples", model.samples().size()},
                     {"pairs", model.pairs().size()},
                     {"grasps_tried", best.grasps_tried},
+                    {"suction_candidates", suction.suction_candidates},
+                    {"suction_tried", suction.suction_tried},
                     {"motion_poses", best.motion_poses},
                     {"time_ms", {{"sequence", sequence_ms}, {"contacts", contact_ms}}}};
       io::WriteFileAtomically(args->json_path, j.dump(1) + "\n");

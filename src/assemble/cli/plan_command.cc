@@ -53,7 +53,7 @@ Runner AddPlanCommand(CLI::App& app) {
     ContactArgs contact;
     bool snapshots = false;
     bool no_contact_check = false;
-    bool no_holders = false;
+    bool holders = false;
     std::string sequencer = "physics";
     std::string model;
     LoadArgs load;
@@ -79,9 +79,10 @@ Runner AddPlanCommand(CLI::App& app) {
                 "Also write OUTDIR/step_NN.png per step (headless Chromium)");
   cmd->add_flag("--no-contact-check", args->no_contact_check,
                 "Do not require a feasible contact for each removal while sequencing");
-  cmd->add_flag("--no-holders", args->no_holders,
-                "Never rest a part in a holder (a rack or slot, not modelled) when no placement "
-                "that stands by itself leaves a grasp; it lies on its most stable face instead");
+  cmd->add_flag("--holders", args->holders,
+                "The cell has a holder (a rack or slot that keeps a part upright, not modelled): "
+                "a part that no placement standing by itself leaves a hold for waits in it. "
+                "Default: no holders; such a part lies on its most stable face");
   cmd->add_option("--sequencer", args->sequencer,
                   "physics (default), past (the PAST network's order) or past-verified (PAST's "
                   "most probable part that the removal oracle confirms, each step)")
@@ -114,7 +115,7 @@ Runner AddPlanCommand(CLI::App& app) {
     // The gripper file's mu stands unless --mu is given (it used to be overwritten by 0.2).
     options.contact = ToContactOptions(args->contact, args->seed);
     options.motion.time_budget_s = args->motion_time;
-    options.resting.holder_fallback = !args->no_holders;
+    options.resting.holder_fallback = args->holders;
     disassembly::PlannerOptions planner;
     planner.time_limit_s = args->time_limit;
     planner.show_progress = true;
@@ -170,9 +171,10 @@ Runner AddPlanCommand(CLI::App& app) {
       if (waits.size() > 22) waits = waits.substr(0, 19) + "...";
       const plan::PlanContact& c = step.contact;
       const std::string quality =
-          c.kind == plan::PlanContact::Kind::kGrasp  ? fmt::format("e {:.3g}", c.quality)
-          : c.kind == plan::PlanContact::Kind::kPush ? fmt::format("r {:.3g}", c.residual)
-                                                     : "-";
+          c.kind == plan::PlanContact::Kind::kGrasp     ? fmt::format("e {:.3g}", c.quality)
+          : c.kind == plan::PlanContact::Kind::kSuction ? fmt::format("u {:.3g}", c.utilisation)
+          : c.kind == plan::PlanContact::Kind::kPush    ? fmt::format("r {:.3g}", c.residual)
+                                                        : "-";
       const std::string status = step.motion_status != "ok" ? step.motion_status
                                  : c.kind == plan::PlanContact::Kind::kNone ? c.status
                                                                            : "ok";

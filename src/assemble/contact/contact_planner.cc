@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <numeric>
 
 #include "assemble/common/error.h"
@@ -22,6 +23,8 @@ const char* ToString(ContactStatus status) {
   switch (status) {
     case ContactStatus::kGrasp:
       return "grasp";
+    case ContactStatus::kSuction:
+      return "suction";
     case ContactStatus::kPush:
       return "push";
     case ContactStatus::kNone:
@@ -37,7 +40,14 @@ constexpr std::uint8_t kClear = 1;
 constexpr std::uint8_t kOverlaps = 2;
 
 // Why a tool (gripper or pusher) rigidly attached to the part fails along a motion.
-enum class Verdict : std::uint8_t { kFeasible, kHitsPart, kHitsTable, kHitsStart, kHitsMotion };
+enum class Verdict : std::uint8_t {
+  kFeasible,
+  kHitsPart,
+  kHitsTable,
+  kHitsStart,
+  kHitsMotion,
+  kNoSeal
+};
 
 // The motion-dependent part of a query, prepared once per Plan.
 struct MotionContext {
@@ -179,7 +189,127 @@ bool Memoised(std::atomic<std::uint8_t>& slot, const std::function<bool()>& comp
   return state == kOverlaps;
 }
 
+// The suction cup's solids in the cup frame (Solid::X_PS holds X_CS) and its resolved values.
+struct CupTool {
+  const SuctionCup* cup = nullptr;
+  std::vector<Solid> solids_C;
+};
+
+// The unit directions of gravity in the part frame at the query's poses (the motion as given,
+// not densified: a plan's path poses, at which `assemble verify` checks the load), each distinct
+// one once.
+std::vector<Eigen::Vector3d> GravityDirections(const std::vector<Eigen::Isometry3d>& motion_W,
+                                               const Eigen::Vector3d& up) {
+  std::vector<Eigen::Vector3d> directions;
+  for (const Eigen::Isometry3d& X_WP : motion_W) {
+    const Eigen::Vector3d g_P = X_WP.linear().transpose() * -up;
+    if (directions.empty() || (directions.back() - g_P).norm() > 1e-12) directions.push_back(g_P);
+  }
+  return directions;
+}
+
+// The suction stage of ContactPlanner::Solve: every sample's largest utilisation along the
+// motion; those at most 1 by utilisation (then sample index); the first that seals and whose
+// cup clears the table, the static parts and the part itself along the motion. `counters` are
+// the query's counts so far; `reason` gets why there is none.
+ContactResult SolveSuction(const ContactQuery& query, const PartContactModel& model,
+                           const MotionContext& motion, const CupTool& tool,
+                           const ContactOptions& options, double metres_per_unit,
+                           const ContactResult& counters, std::string* reason) {
+  ContactResult result = counters;
+  const geometry::SurfaceSamples& samples = model.samples();
+  HeldLoad load;
+  const double m3_per_unit3 = metres_per_unit * metres_per_unit * metres_per_unit;
+  load.mass_kg = model.mass() * m3_per_unit3 * options.density;
+  load.center_of_mass_P = model.frame().center_of_mass;
+  load.metres_per_unit = metres_per_unit;
+  load.load_factor = 1 + options.acceleration / 9.81;
+  const std::vector<Eigen::Vector3d> gravity = GravityDirections(query.motion_W, motion.up);
+  std::vector<double> utilisation(samples.size(), 0.0);
+  tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t s) {
+    const Eigen::Isometry3d X_PC = model.CupFrame(s);
+    for (const Eigen::Vector3d& g_P : gravity) {
+      utilisation[s] = std::max(utilisation[s], SuctionUtilisation(*tool.cup, X_PC, load, g_P));
+    }
+  });
+  std::vector<std::size_t> order;
+  for (std::size_t s = 0; s < samples.size(); ++s) {
+    if (utilisation[s] <= 1) order.push_back(s);
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return utilisation[a] < utilisation[b]; });
+  result.suction_candidates = order.size();
+  std::vector<Verdict> verdicts;
+  const std::vector<std::size_t> found = FeasibleInOrder(
+      [&](std::size_t end) { return std::min(end, order.size()); },
+      [&](std::size_t c) {
+        const std::size_t s = order[c];
+        if (!model.SealsAt(s)) return Verdict::kNoSeal;
+        const Eigen::Isometry3d X_PC = model.CupFrame(s);
+        std::vector<Solid> solids = tool.solids_C;
+        for (Solid& solid : solids) solid.X_PS = X_PC * solid.X_PS;
+        return CheckTool(solids, motion, [&] {
+          return model.CupHitsPart(s, [&] { return HitsPart(solids, *query.part); });
+        });
+      },
+      [](std::size_t) { return true; }, 1, &verdicts);
+  result.suction_tried = verdicts.size();
+  for (Verdict v : verdicts) result.suction_no_seal += v == Verdict::kNoSeal;
+  result.suction_rejected = result.suction_tried - result.suction_no_seal - found.size();
+  if (found.empty()) {
+    const double least = utilisation.empty()
+                             ? 0.0
+                             : *std::min_element(utilisation.begin(), utilisation.end());
+    if (order.empty()) {
+      *reason = fmt::format(
+          "the cup cannot hold the part's weight ({:.3g} kg, {:.3g} N rated, safety factor {:.3g}) "
+          "at any surface point (least utilisation {:.3g})",
+          load.mass_kg, tool.cup->vacuum_force, tool.cup->safety_factor, least);
+    } else {
+      *reason = fmt::format(
+          "no cup position holds along the motion ({} hold the weight: {} do not seal, {} "
+          "collide)",
+          order.size(), result.suction_no_seal, result.suction_rejected);
+    }
+    return result;
+  }
+  const std::size_t s = order[found.front()];
+  const Eigen::Isometry3d& X_WP0 = query.motion_W.front();
+  result.status = ContactStatus::kSuction;
+  result.points_P = {samples.points[s]};
+  result.normals_P = {samples.normals[s]};
+  result.points_W = {X_WP0 * samples.points[s]};
+  result.normals_W = {X_WP0.linear() * samples.normals[s]};
+  result.X_PC = model.CupFrame(s);
+  result.X_PG = result.X_PC;
+  result.X_WG = X_WP0 * result.X_PC;
+  result.approach_W = result.X_WG.linear().col(2);
+  result.utilisation = utilisation[s];
+  result.quality = 1 - utilisation[s];
+  return result;
+}
+
 }  // namespace
+
+ContactOptions ForAssembly(ContactOptions options, const geometry::Assembly& assembly) {
+  if (options.metres_per_unit == 0) {
+    options.metres_per_unit = MetresPerUnit(assembly.units(), assembly.Diagonal());
+  }
+  return options;
+}
+
+double HoldScore(const ContactResult& contact, double best_epsilon) {
+  switch (contact.status) {
+    case ContactStatus::kGrasp:
+      return best_epsilon > 0 ? std::clamp(contact.quality / best_epsilon, 0.0, 1.0) : 0.0;
+    case ContactStatus::kSuction:
+      return std::clamp(contact.quality, 0.0, 1.0);
+    case ContactStatus::kPush:
+    case ContactStatus::kNone:
+      break;
+  }
+  return 0;
+}
 
 GraspPair GraspPairOf(const ContactResult& grasp) {
   ASSEMBLE_THROW_UNLESS(grasp.points_P.size() == 2 && grasp.normals_P.size() == 2,
@@ -225,8 +355,9 @@ std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d
 }
 
 PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gripper& gripper,
+                                   const std::optional<SuctionCup>& cup,
                                    const ContactOptions& options)
-    : part_(part), approaches_(gripper.approach_directions) {
+    : part_(part), approaches_(gripper.approach_directions), cup_(cup) {
   const Stopwatch clock;
   const geometry::TriangleMesh& mesh = part.part().mesh;
   const geometry::MassProperties& mass = part.mass_properties();
@@ -241,7 +372,15 @@ PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gri
   const double spacing = std::sqrt(mesh.SurfaceArea() /
                                    static_cast<double>(std::max<std::size_t>(1, samples_.size())));
   friction_ = FingerFriction(gripper);
-  candidates_ = FindAntipodalCandidates(mesh, samples_, gripper, 0.5 * spacing, &candidate_stats_);
+  if (options.use_gripper) {
+    candidates_ =
+        FindAntipodalCandidates(mesh, samples_, gripper, 0.5 * spacing, &candidate_stats_);
+  }
+  if (cup_) {
+    seal_points_ = SealTestPoints(*cup_);
+    seal_memo_ = std::vector<std::atomic<std::uint8_t>>(samples_.size());
+    cup_memo_ = std::vector<std::atomic<std::uint8_t>>(samples_.size());
+  }
   upper_.resize(candidates_.size());
   tbb::parallel_for(std::size_t{0}, candidates_.size(), [&](std::size_t k) {
     upper_[k] = PairEpsilonUpperBound(candidates_[k], friction_, frame_);
@@ -340,6 +479,31 @@ bool PartContactModel::PusherHitsPart(std::size_t sample,
   return Memoised(pusher_memo_[sample], compute);
 }
 
+bool PartContactModel::CupHitsPart(std::size_t sample,
+                                   const std::function<bool()>& compute) const {
+  ASSEMBLE_DEMAND(cup_ && sample < samples_.size());
+  return Memoised(cup_memo_[sample], compute);
+}
+
+Eigen::Isometry3d PartContactModel::CupFrame(std::size_t sample) const {
+  ASSEMBLE_DEMAND(sample < samples_.size());
+  return SuctionFrame(samples_.points[sample], samples_.normals[sample]);
+}
+
+bool PartContactModel::SealsAt(std::size_t sample) const {
+  if (!cup_) return false;
+  ASSEMBLE_DEMAND(sample < samples_.size());
+  // The field first (a lookup is ~100 times cheaper than an exact distance), with a voxel of
+  // slack for its interpolation error, then the exact test on the mesh.
+  return !Memoised(seal_memo_[sample], [&] {
+    const geometry::SignedDistanceField& field = part_.sdf();
+    const geometry::SignedDistanceField::Query sdf(field);
+    const Eigen::Isometry3d X_PC = CupFrame(sample);
+    if (!Seals(sdf, X_PC, seal_points_, cup_->compliance + field.voxel_size())) return true;
+    return !SealsOnMesh(part_.collision_mesh(), X_PC, seal_points_, cup_->compliance);
+  });
+}
+
 struct ContactPlanner::Slot {
   std::once_flag once;
   std::unique_ptr<PartContactModel> model;
@@ -360,12 +524,39 @@ struct ContactPlanner::Shapes {
   Eigen::Vector3d finger_size, palm_size;
   geometry::TriangleMesh finger, palm, pusher;
   geometry::CollisionMesh finger_mesh, palm_mesh, pusher_mesh;
+  // The suction cup's body, stem and flange (cylinders in their own frames) and where they sit
+  // in the cup frame; empty without a cup.
+  std::vector<geometry::TriangleMesh> cup;
+  std::vector<std::unique_ptr<geometry::CollisionMesh>> cup_meshes;
+  std::vector<Eigen::Isometry3d> X_CS;
 };
 
 ContactPlanner::ContactPlanner(const ContactOptions& options, double reference_length)
     : options_(options),
       gripper_(ResolveGripper(options.gripper, reference_length)),
+      metres_per_unit_(options.metres_per_unit > 0
+                           ? options.metres_per_unit
+                           : MetresPerUnit(geometry::Units::kUnknown, reference_length)),
       shapes_(std::make_unique<Shapes>(gripper_)) {
+  if (!options.use_gripper && !options.suction) {
+    throw InputError("the cell has no tool: neither a gripper nor a suction cup");
+  }
+  if (options.suction) {
+    suction_ = ResolveSuctionCup(*options.suction, reference_length, metres_per_unit_,
+                                 gripper_.standoff);
+    for (const CupCylinder& c : SuctionSolids(*suction_)) {
+      shapes_->cup.push_back(geometry::MakeCylinder(c.radius, c.length, 24));
+      shapes_->cup_meshes.push_back(std::make_unique<geometry::CollisionMesh>(shapes_->cup.back()));
+      shapes_->X_CS.push_back(c.X_CS);
+    }
+  }
+  ASSEMBLE_THROW_UNLESS(options.density > 0 && std::isfinite(options.density),
+                        "contact planner: density must be > 0, got {}", options.density);
+  ASSEMBLE_THROW_UNLESS(options.acceleration >= 0 && std::isfinite(options.acceleration),
+                        "contact planner: acceleration must be >= 0, got {}", options.acceleration);
+  ASSEMBLE_THROW_UNLESS(options.tool_change_cost >= 0 && std::isfinite(options.tool_change_cost),
+                        "contact planner: tool change cost must be >= 0, got {}",
+                        options.tool_change_cost);
   ASSEMBLE_THROW_UNLESS(options.samples >= 1, "contact planner: samples must be >= 1");
   ASSEMBLE_THROW_UNLESS(options.motion_step_fraction > 0,
                         "contact planner: motion step fraction must be > 0, got {}",
@@ -399,7 +590,7 @@ const PartContactModel& ContactPlanner::Model(const geometry::PartGeometry& part
   // must not pick up an outer task that asks for this same model (re-entering call_once).
   std::call_once(slot->once, [&] {
     tbb::this_task_arena::isolate(
-        [&] { slot->model = std::make_unique<PartContactModel>(part, gripper_, options_); });
+        [&] { slot->model = std::make_unique<PartContactModel>(part, gripper_, suction_, options_); });
   });
   return *slot->model;
 }
@@ -410,16 +601,20 @@ std::size_t ContactPlanner::models() const {
 }
 
 ContactResult ContactPlanner::Plan(const ContactQuery& query) const {
-  return std::move(Solve(query, 1, false).best);
+  return std::move(Solve(query, 1, Stages::kFirst).best);
+}
+
+ContactReport ContactPlanner::PlanEachTool(const ContactQuery& query) const {
+  return Solve(query, 1, Stages::kEachHold);
 }
 
 ContactReport ContactPlanner::Report(const ContactQuery& query, std::size_t max_grasps) const {
   ASSEMBLE_THROW_UNLESS(max_grasps >= 1, "contact report: max_grasps must be at least 1");
-  return Solve(query, max_grasps, true);
+  return Solve(query, max_grasps, Stages::kEverything);
 }
 
 ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_grasps,
-                                    bool always_push) const {
+                                    Stages stages) const {
   ASSEMBLE_THROW_UNLESS(query.part != nullptr, "contact query without a part");
   ASSEMBLE_THROW_UNLESS(!query.motion_W.empty(), "contact query for part '{}' without a motion",
                         query.part->part().id);
@@ -440,8 +635,10 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   }
   motion.table_height = query.table_height;
   motion.up = query.up.normalized();
-  const double reach = model.origin_radius() + g.finger_length + g.palm_thickness + g.max_opening +
-                       2 * g.finger_thickness + std::max(g.pusher_length, g.pad_height);
+  double tool_reach = g.finger_length + g.palm_thickness + g.max_opening +
+                      2 * g.finger_thickness + std::max(g.pusher_length, g.pad_height);
+  if (suction_) tool_reach = std::max(tool_reach, suction_->reach() + suction_->flange_radius);
+  const double reach = model.origin_radius() + tool_reach;
   double step = options_.motion_step_fraction * g.finger_thickness;
   ASSEMBLE_THROW_UNLESS(std::is_sorted(query.jumps.begin(), query.jumps.end()),
                         "contact query: jumps must be sorted");
@@ -601,35 +798,64 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   }
   if (!report.grasps.empty()) {
     report.best = report.grasps.front();
-    if (!always_push) return report;
+    if (stages == Stages::kFirst) return report;
   }
   const std::string grasp_reason =
-      pairs.empty() ? "no antipodal pair within the opening"
-                    : fmt::format(
+      !options_.use_gripper ? "the cell has no gripper"
+      : pairs.empty()       ? "no antipodal pair within the opening"
+                            : fmt::format(
                           "every grasp collides along the motion ({} candidates: {} with the "
                           "part itself, {} with the table, {} with static parts at the start, "
                           "{} later)",
                           result.grasps_tried, result.grasps_hit_part, result.grasps_hit_table,
                           result.grasps_hit_start, result.grasps_hit_motion);
-  // Reports of the push stage go to report.push; with no grasp it is also the best contact.
+  // ---- Suction: surface samples by the cup's utilisation, then the seal and collisions. ----
+  std::string suction_reason = "the cell has no suction cup";
+  report.suction = result;
+  if (suction_) {
+    CupTool tool{&*suction_, {}};
+    for (std::size_t k = 0; k < shapes_->cup.size(); ++k) {
+      tool.solids_C.push_back({&shapes_->cup[k], shapes_->cup_meshes[k].get(), shapes_->X_CS[k]});
+    }
+    report.suction = SolveSuction(query, model, motion, tool, options_, metres_per_unit_, result,
+                                  &suction_reason);
+    result.suction_candidates = report.suction.suction_candidates;
+    result.suction_tried = report.suction.suction_tried;
+    result.suction_no_seal = report.suction.suction_no_seal;
+    result.suction_rejected = report.suction.suction_rejected;
+  }
+  if (report.suction.status == ContactStatus::kNone) {
+    report.suction.reason = "no suction: " + suction_reason;
+  }
+  const bool held = !report.grasps.empty() || report.suction.status == ContactStatus::kSuction;
+  if (report.grasps.empty() && report.suction.status == ContactStatus::kSuction) {
+    report.best = report.suction;
+  }
+  const std::string hold_reason = "no grasp: " + grasp_reason + "; no suction: " + suction_reason;
+  // Reports of the push stage go to report.push; with no hold it is also the best contact.
   const auto finish = [&](ContactResult push, const std::string& push_reason) {
     if (push.status == ContactStatus::kNone) {
-      push.reason = report.grasps.empty() ? "no grasp: " + grasp_reason + "; no push: " + push_reason
-                                          : "no push: " + push_reason;
+      push.reason = held ? "no push: " + push_reason : hold_reason + "; no push: " + push_reason;
     }
     report.push = push;
-    if (report.grasps.empty()) report.best = std::move(push);
+    if (!held) report.best = std::move(push);
     return report;
   };
-  if (!options_.allow_push || query.grasps_only || !query.jumps.empty()) {
-    if (report.grasps.empty()) {
-      result.reason = "no grasp: " + grasp_reason;
+  if (held && stages != Stages::kEverything) {
+    report.push = result;
+    report.push.reason = "no push asked for (a hold was found)";
+    return report;
+  }
+  if (!options_.use_gripper || !options_.allow_push || query.holds_only || !query.jumps.empty()) {
+    if (!held) {
+      result.reason = hold_reason;
       report.best = result;
     }
     report.push = result;
-    report.push.reason = !options_.allow_push ? "pushes are disabled"
-                                              : "no push asked for (a grasp-only query, or a "
-                                                "motion in pieces)";
+    report.push.reason = !options_.use_gripper ? "the cell has no gripper to push with"
+                         : !options_.allow_push ? "pushes are disabled"
+                                                : "no push asked for (a holds-only query, or a "
+                                                  "motion in pieces)";
     return report;
   }
 

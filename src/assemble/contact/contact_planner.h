@@ -15,16 +15,35 @@
 
 #include "assemble/contact/grasp.h"
 #include "assemble/contact/gripper.h"
+#include "assemble/contact/suction.h"
 #include "assemble/geometry/assembly.h"
 
 /// The contact level (level 3 of Zhu et al., ICRA 2024): where a robot can hold a part, or push
-/// it, so that it follows a given motion. Grasps are antipodal pairs ranked by Ferrari–Canny and
-/// filtered by collision along the whole motion; when none survives, one push point from the
-/// friction-cone problem (1) of the paper.
+/// it, so that it follows a given motion. The cell's tools are a two-finger gripper (with its
+/// pusher) and a vacuum suction cup, each optional. Grasps are antipodal pairs ranked by
+/// Ferrari–Canny, suction holds are surface points where the cup seals, ranked by how much of the
+/// cup's holding capacity the part's weight uses; both are filtered by collision along the whole
+/// motion. When no hold survives, one push point from the friction-cone problem (1) of the paper.
 namespace assemble::contact {
 
 struct ContactOptions {
+  /// The cell's tools: the two-finger gripper (and the pusher, which is one of its fingers) when
+  /// use_gripper, the suction cup when `suction` is set. Default: both.
+  bool use_gripper = true;
   GripperParams gripper;
+  std::optional<SuctionParams> suction = SuctionParams{};
+  /// Density of the parts (kg/m³) for their weight on a suction cup: 1000 (plastics, hardwood)
+  /// unless the user gives theirs (steel is 7850, aluminium 2700, softwood 500).
+  double density = 1000;
+  /// The largest acceleration of a carried part (m/s²), added to gravity's 9.81 in the suction
+  /// load (a design allowance: motions are not time-parametrised).
+  double acceleration = 4.9;
+  /// Metres per assembly length unit, for weights and suction forces; 0: MetresPerUnit of
+  /// unknown units and the reference length (set it from the assembly: ForAssembly).
+  double metres_per_unit = 0;
+  /// What a change of tool between two consecutive steps costs, against a hold's quality in
+  /// [0, 1] (HoldScore); see plan::RunPipeline.
+  double tool_change_cost = 0.5;
   std::size_t samples = 512;  ///< surface samples per part (the paper's 512), SampleSurfaceEven
   std::uint64_t seed = 1;     ///< seed of those samples
   bool allow_push = true;     ///< fall back to a push when no grasp survives
@@ -62,30 +81,37 @@ struct ContactQuery {
   /// to motion_W[k] is not known (a pick and an insertion checked before the free-space motion
   /// between them is planned), so it is not checked and no push is sought.
   std::vector<std::size_t> jumps;
-  /// Only grasps are sought (no push stage).
-  bool grasps_only = false;
+  /// Only holds (grasps and suction) are sought, no push.
+  bool holds_only = false;
 };
 
-enum class ContactStatus { kGrasp, kPush, kNone };
-const char* ToString(ContactStatus status);  ///< "grasp", "push", "none"
+/// The options with metres_per_unit set from the assembly's units (when it is 0).
+ContactOptions ForAssembly(ContactOptions options, const geometry::Assembly& assembly);
+
+enum class ContactStatus { kGrasp, kSuction, kPush, kNone };
+const char* ToString(ContactStatus status);  ///< "grasp", "suction", "push", "none"
 
 /// The best feasible contact for a query, or why there is none.
 struct ContactResult {
   ContactStatus status = ContactStatus::kNone;
   std::string reason;  ///< for kNone: why not (both the grasp and the push stage)
-  /// Grasp: the two contacts; push: the one push point. Outward unit normals. World frame at the
-  /// motion's first pose, and part frame.
+  /// Grasp: the two contacts; suction: the cup's centre; push: the one push point. Outward unit
+  /// normals. World frame at the motion's first pose, and part frame.
   std::vector<Eigen::Vector3d> points_W, normals_W, points_P, normals_P;
   /// Grasp: the approach (palm → fingertips) and the gripper frame (GraspFrame).
   Eigen::Vector3d approach_W = Eigen::Vector3d::Zero();
   Eigen::Isometry3d X_WG = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_PG = Eigen::Isometry3d::Identity();
   double width = 0;
+  /// Suction: the cup frame C in the part frame (SuctionFrame: origin at the contact, z into the
+  /// part) and the largest utilisation of the cup along the motion (SuctionUtilisation, ≤ 1).
+  Eigen::Isometry3d X_PC = Eigen::Isometry3d::Identity();
+  double utilisation = 0;
   /// Push: the force on the part (RequiredWrench's scale: about the part's mass for a
   /// translation), world and part frame.
   Eigen::Vector3d force_W = Eigen::Vector3d::Zero();
   Eigen::Vector3d force_P = Eigen::Vector3d::Zero();
-  double quality = 0;  ///< grasp: ε; push: the residual ‖G F − W‖ / ‖W‖
+  double quality = 0;  ///< grasp: ε; suction: 1 − utilisation; push: the residual ‖G F − W‖ / ‖W‖
   // What was tried, in ranking order up to the winner (so the counts do not depend on threads).
   /// The part's antipodal pairs before the ε > 0 test (PartContactModel::pair_candidates).
   std::size_t grasp_pairs = 0;
@@ -94,6 +120,10 @@ struct ContactResult {
   std::size_t grasps_hit_table = 0;    ///< rejected: below the table somewhere on the motion
   std::size_t grasps_hit_start = 0;    ///< rejected: hits a static part at the first pose
   std::size_t grasps_hit_motion = 0;   ///< rejected: hits a static part later on the motion
+  std::size_t suction_candidates = 0;  ///< surface samples whose cup holds the weight
+  std::size_t suction_tried = 0;       ///< of those, checked in ranking order
+  std::size_t suction_no_seal = 0;     ///< rejected: the surface under the cup does not seal
+  std::size_t suction_rejected = 0;    ///< rejected: the cup collides along the motion
   std::size_t push_candidates = 0;     ///< surface samples solved for a push
   std::size_t pushes_in_residual = 0;  ///< of those, within max_push_residual
   std::size_t pushes_tried = 0;        ///< collision-checked
@@ -112,9 +142,15 @@ GraspPair GraspPairOf(const ContactResult& grasp);
 /// grasp counters cover every candidate tried up to the last grasp listed.
 struct ContactReport {
   std::vector<ContactResult> grasps;
+  ContactResult suction;  ///< the best suction hold (status kNone with its reason when none)
   ContactResult push;
   ContactResult best;
 };
+
+/// A hold's quality on one scale for choosing between tools, in [0, 1]: a grasp's ε over the best
+/// ε of any of the part's antipodal pairs (`best_epsilon`, 1 for the part's best grasp), a
+/// suction hold's 1 − utilisation; 0 for a push or none.
+double HoldScore(const ContactResult& contact, double best_epsilon);
 
 /// Lerp + slerp between consecutive poses, subdivided so that a point within `radius` of the
 /// part's origin moves at most `step` between consecutive output poses (rotation angle × radius
@@ -131,7 +167,7 @@ std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d
 class PartContactModel {
  public:
   PartContactModel(const geometry::PartGeometry& part, const Gripper& gripper,
-                   const ContactOptions& options);
+                   const std::optional<SuctionCup>& cup, const ContactOptions& options);
 
   const geometry::PartGeometry& part() const { return part_; }
   const geometry::SurfaceSamples& samples() const { return samples_; }
@@ -166,6 +202,13 @@ class PartContactModel {
                        const std::function<bool()>& compute) const;
   /// The same for the pusher at `sample`.
   bool PusherHitsPart(std::size_t sample, const std::function<bool()>& compute) const;
+  /// The same for the suction cup at `sample`.
+  bool CupHitsPart(std::size_t sample, const std::function<bool()>& compute) const;
+  /// Whether the suction cup seals at `sample` (Seals on the part's signed distance field):
+  /// computed on the first call, remembered. False without a cup.
+  bool SealsAt(std::size_t sample) const;
+  /// The cup frame at `sample` (SuctionFrame of its point and normal).
+  Eigen::Isometry3d CupFrame(std::size_t sample) const;
 
  private:
   const geometry::PartGeometry& part_;
@@ -194,38 +237,58 @@ class PartContactModel {
   // 0 unknown, 1 clear, 2 overlaps.
   mutable std::vector<std::atomic<std::uint8_t>> gripper_memo_;
   mutable std::vector<std::atomic<std::uint8_t>> pusher_memo_;
+  std::optional<SuctionCup> cup_;
+  std::vector<Eigen::Vector2d> seal_points_;
+  mutable std::vector<std::atomic<std::uint8_t>> seal_memo_;  // 0 unknown, 1 seals, 2 leaks
+  mutable std::vector<std::atomic<std::uint8_t>> cup_memo_;
 };
 
 /// Finds the best feasible contact for a part's motion (none, at once, when the motion takes the
 /// part itself more than 5 standoffs below the table): the antipodal grasp of highest ε whose
 /// gripper (GripperBoxes) overlaps neither the part itself, nor the table, nor any static part at
-/// any pose along the densified motion; else the push point of least residual (then least force,
-/// then sample index) within max_push_residual whose pusher (PusherShape at PusherPose) is
-/// collision-free along the motion. Per-part models are built on first use and kept (keyed by the
+/// any pose along the densified motion; else the suction hold of least utilisation (then sample
+/// index) whose cup seals and holds the part's weight at every pose and whose solids
+/// (SuctionSolids) clear the part, the table and the static parts along the motion; else the push
+/// point of least residual (then least force, then sample index) within max_push_residual whose
+/// pusher (PusherShape at PusherPose) is collision-free along the motion. Without the gripper
+/// there are no grasps and no pushes; without a suction cup no suction holds. Per-part models are built on first use and kept (keyed by the
 /// PartGeometry's address, which must stay alive). Thread-safe and deterministic: candidates are
 /// checked in parallel blocks, and the winner is the first feasible one in ranking order.
 class ContactPlanner {
  public:
-  /// `reference_length` (> 0) resolves the gripper's default lengths (use the assembly
-  /// diagonal). Throws InputError for an invalid gripper.
+  /// `reference_length` (> 0) resolves the tools' default lengths (use the assembly diagonal).
+  /// Throws InputError for an invalid gripper or suction cup, or a cell with no tool.
   ContactPlanner(const ContactOptions& options, double reference_length);
   ~ContactPlanner();
 
   const Gripper& gripper() const { return gripper_; }
+  /// The suction cup, when the cell has one.
+  const std::optional<SuctionCup>& suction() const { return suction_; }
   const ContactOptions& options() const { return options_; }
+  /// Metres per length unit used for weights (options.metres_per_unit, or its guess).
+  double metres_per_unit() const { return metres_per_unit_; }
   const PartContactModel& Model(const geometry::PartGeometry& part) const;
   /// Parts whose model has been asked for so far (each is built once, on first use).
   std::size_t models() const;
+  /// The first feasible contact in the order grasp, suction, push (the first a tool of the cell
+  /// finds: the sequence level's isExec).
   ContactResult Plan(const ContactQuery& query) const;
-  /// Up to `max_grasps` (>= 1) feasible grasps and the push fallback for the same query.
+  /// The best hold of each tool of the cell (`grasps`: at most one; `suction`), and the push
+  /// only when neither holds; `best` as Plan. For choosing a tool per step by HoldScore.
+  ContactReport PlanEachTool(const ContactQuery& query) const;
+  /// Up to `max_grasps` (>= 1) feasible grasps, the best suction hold and the push fallback for
+  /// the same query.
   ContactReport Report(const ContactQuery& query, std::size_t max_grasps) const;
 
  private:
-  ContactReport Solve(const ContactQuery& query, std::size_t max_grasps, bool always_push) const;
+  enum class Stages { kFirst, kEachHold, kEverything };
+  ContactReport Solve(const ContactQuery& query, std::size_t max_grasps, Stages stages) const;
   struct Slot;
   struct Shapes;
   ContactOptions options_;
   Gripper gripper_;
+  std::optional<SuctionCup> suction_;
+  double metres_per_unit_ = 1;
   std::unique_ptr<Shapes> shapes_;  // collision meshes of the finger, palm and pusher solids
   mutable std::mutex mutex_;
   mutable std::map<const geometry::PartGeometry*, std::unique_ptr<Slot>> models_;

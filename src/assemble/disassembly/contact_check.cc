@@ -24,7 +24,8 @@ double LowestPoint(const geometry::Assembly& assembly) {
 ContactExecutabilityCheck::ContactExecutabilityCheck(const geometry::Assembly& assembly,
                                                      const contact::ContactOptions& options)
     : assembly_(assembly),
-      planner_(std::make_shared<const contact::ContactPlanner>(options, assembly.Diagonal())),
+      planner_(std::make_shared<const contact::ContactPlanner>(
+          contact::ForAssembly(options, assembly), assembly.Diagonal())),
       table_height_(LowestPoint(assembly)) {}
 
 ContactExecutabilityCheck::ContactExecutabilityCheck(
@@ -69,6 +70,9 @@ bool ContactExecutabilityCheck::IsExecutable(std::size_t part, PartSet others,
   switch (result.status) {
     case contact::ContactStatus::kGrasp:
       ++grasps_;
+      return true;
+    case contact::ContactStatus::kSuction:
+      ++suctions_;
       return true;
     case contact::ContactStatus::kPush:
       ++pushes_;

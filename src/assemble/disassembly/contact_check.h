@@ -10,8 +10,8 @@
 
 namespace assemble::disassembly {
 
-/// The paper's real `isExec`: a removal counts only when the contact level finds a grasp or a
-/// push that can carry the part along the whole removal path, with the parts still present as
+/// The paper's real `isExec`: a removal counts only when the contact level finds a hold (a grasp
+/// or, when the cell has a suction cup, a suction hold) or a push that can carry the part along the whole removal path, with the parts still present as
 /// obstacles and the table (the plane through the assembled blueprint's lowest point, normal to
 /// up) below. Per-part grasp candidates are built once (contact::ContactPlanner's models) and
 /// reused for every removal of that part. Thread-safe and deterministic.
@@ -42,6 +42,7 @@ class ContactExecutabilityCheck : public ExecutabilityCheck {
 
   /// Calls answered so far, by outcome.
   std::size_t grasps() const { return grasps_.load(); }
+  std::size_t suctions() const { return suctions_.load(); }
   std::size_t pushes() const { return pushes_.load(); }
   std::size_t rejections() const { return rejections_.load(); }
 
@@ -49,7 +50,7 @@ class ContactExecutabilityCheck : public ExecutabilityCheck {
   const geometry::Assembly& assembly_;
   std::shared_ptr<const contact::ContactPlanner> planner_;
   double table_height_ = 0;
-  mutable std::atomic<std::size_t> grasps_{0}, pushes_{0}, rejections_{0};
+  mutable std::atomic<std::size_t> grasps_{0}, suctions_{0}, pushes_{0}, rejections_{0};
 };
 
 }  // namespace assemble::disassembly

@@ -106,8 +106,10 @@ struct RestingOptions {
   /// above) leaves a grasp: the most stable placement that does among the faces that hold the
   /// centre of mass but more finely than narrow_min_tip_angle, in a holder (status kHeld). Real
   /// cells present thin panels that way, in a rack; a parallel-jaw hand cannot pick up a panel
-  /// lying flat that is wider than it opens. false: the most stable placement, without a grasp.
-  bool holder_fallback = true;
+  /// lying flat that is wider than it opens. false (the default: a holder is a fixture the plan
+  /// does not model; a suction cup picks such a panel up where the cell has one): the most
+  /// stable placement, without a grasp.
+  bool holder_fallback = false;
 };
 
 struct RestingPose {

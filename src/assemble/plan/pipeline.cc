@@ -17,9 +17,127 @@
 
 namespace assemble::plan {
 
+namespace {
+
+// A contact of the contact level in the plan's form.
+PlanContact ToPlanContact(const contact::ContactResult& c, const contact::ContactPlanner& contacts) {
+  PlanContact pc;
+  pc.mu = contacts.gripper().mu;
+  pc.points_P = c.points_P;
+  pc.normals_P = c.normals_P;
+  switch (c.status) {
+    case contact::ContactStatus::kGrasp:
+      pc.kind = PlanContact::Kind::kGrasp;
+      pc.quality = c.quality;
+      pc.X_PG = c.X_PG;
+      break;
+    case contact::ContactStatus::kSuction:
+      pc.kind = PlanContact::Kind::kSuction;
+      pc.mu = contacts.suction()->mu;
+      pc.quality = c.quality;
+      pc.utilisation = c.utilisation;
+      pc.X_PC = c.X_PC;
+      break;
+    case contact::ContactStatus::kPush:
+      pc.kind = PlanContact::Kind::kPush;
+      pc.force_P = c.force_P;
+      pc.residual = c.quality;
+      break;
+    case contact::ContactStatus::kNone:
+      pc.kind = PlanContact::Kind::kNone;
+      pc.status = c.reason;
+      break;
+  }
+  return pc;
+}
+
+// The tool a contact uses: 0 the gripper (grasps and pushes), 1 the suction cup, -1 none.
+int ToolOf(contact::ContactStatus status) {
+  switch (status) {
+    case contact::ContactStatus::kGrasp:
+    case contact::ContactStatus::kPush:
+      return 0;
+    case contact::ContactStatus::kSuction:
+      return 1;
+    case contact::ContactStatus::kNone:
+      break;
+  }
+  return -1;
+}
+
+// Each step's contact among its choices (the best grasp, the best suction hold; a push or none
+// when neither holds), least total cost over the sequence: (1 − HoldScore) per step plus
+// tool_change_cost per change of tool between consecutive steps that both use one. A shortest
+// path over (step, tool) by dynamic programming; ties keep the contact level's own choice (the
+// grasp before the suction hold), so a one-tool cell's plan is exactly its best contacts.
+void ChooseTools(const geometry::Assembly& assembly, const contact::ContactPlanner& contacts,
+                 Plan* plan, std::vector<StepReport>* reports) {
+  const std::size_t n = reports->size();
+  const double change = contacts.options().tool_change_cost;
+  // Per step, the options: (tool, contact, cost).
+  struct Option {
+    int tool = -1;
+    const contact::ContactResult* contact = nullptr;
+    double cost = 0;
+  };
+  std::vector<std::vector<Option>> options(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const contact::ContactReport& choices = (*reports)[k].choices;
+    const std::size_t part = plan->steps[k].part;
+    double best_epsilon = 0;
+    if (!choices.grasps.empty()) {
+      const contact::GraspPair* best = contacts.Model(assembly.geometry(part)).RankedPair(0);
+      best_epsilon = best != nullptr ? best->epsilon : 0;
+    }
+    for (const contact::ContactResult* c : {choices.grasps.empty() ? nullptr : &choices.grasps[0],
+                                            &choices.suction}) {
+      if (c == nullptr || c->status == contact::ContactStatus::kNone) continue;
+      options[k].push_back({ToolOf(c->status), c, 1 - contact::HoldScore(*c, best_epsilon)});
+    }
+    if (options[k].empty()) options[k].push_back({ToolOf(choices.best.status), &choices.best, 1});
+  }
+  // cost[k][i]: the least cost of steps 0..k with step k on option i; from[k][i] its predecessor.
+  std::vector<std::vector<double>> cost(n);
+  std::vector<std::vector<std::size_t>> from(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    cost[k].assign(options[k].size(), 0);
+    from[k].assign(options[k].size(), 0);
+    for (std::size_t i = 0; i < options[k].size(); ++i) {
+      double least = k == 0 ? 0 : std::numeric_limits<double>::infinity();
+      for (std::size_t j = 0; k > 0 && j < options[k - 1].size(); ++j) {
+        const int a = options[k - 1][j].tool, b = options[k][i].tool;
+        const double c = cost[k - 1][j] + (a >= 0 && b >= 0 && a != b ? change : 0);
+        if (c < least - 1e-12) {
+          least = c;
+          from[k][i] = j;
+        }
+      }
+      cost[k][i] = least + options[k][i].cost;
+    }
+  }
+  if (n == 0) return;
+  std::size_t pick = 0;
+  for (std::size_t i = 1; i < options[n - 1].size(); ++i) {
+    if (cost[n - 1][i] < cost[n - 1][pick] - 1e-12) pick = i;
+  }
+  for (std::size_t k = n; k-- > 0;) {
+    const contact::ContactResult& chosen = *options[k][pick].contact;
+    if (plan->steps[k].motion_status == "ok") {
+      StepReport& report = (*reports)[k];
+      report.contact_status = chosen.status;
+      report.contact_reason = chosen.reason;
+      plan->steps[k].contact = ToPlanContact(chosen, contacts);
+    }
+    pick = from[k][pick];
+  }
+}
+
+}  // namespace
+
 std::unique_ptr<disassembly::ContactExecutabilityCheck> Sequencer::MakeContactCheck(
     const geometry::Assembly& assembly, const contact::ContactOptions& options) const {
-  const bool same = shared_contacts_ != nullptr && shared_contacts_->options() == options &&
+  const bool same = shared_contacts_ != nullptr &&
+                    shared_contacts_->options() == contact::ForAssembly(options, assembly) &&
                     shared_contacts_->gripper() ==
                         contact::ResolveGripper(options.gripper, assembly.Diagonal());
   if (same) {
@@ -69,7 +187,7 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
 
   // The contact level's planner, offered to the sequencer's contact check (same options: the
   // per-part grasp models are then built once, not once per level).
-  contact::ContactOptions contact_options = options.contact;
+  contact::ContactOptions contact_options = contact::ForAssembly(options.contact, assembly);
   contact_options.seed = options.seed;
   const auto shared_contacts =
       std::make_shared<const contact::ContactPlanner>(contact_options, assembly.Diagonal());
@@ -118,7 +236,7 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     query.part = &assembly.geometry(part);
     query.motion_W = {X_rest, lifted};
     query.jumps = {2};  // from the lift to the insertion: the free-space motion, not planned yet
-    query.grasps_only = true;
+    query.holds_only = true;
     const std::size_t k = position[part];
     const std::vector<Eigen::Isometry3d>& removal = sequence.removal_paths[k];
     if (removal.empty()) {
@@ -166,12 +284,14 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     X.linear() = R_WP;
     X.translation() = t;
     const contact::ContactResult r = contacts.Plan(pick_and_insert(part, X));
-    if (r.status != contact::ContactStatus::kGrasp) {
-      log::Debug("resting: part {}, up {} in its frame: no grasp for the pick and the insertion: {}",
+    const bool held =
+        r.status == contact::ContactStatus::kGrasp || r.status == contact::ContactStatus::kSuction;
+    if (!held) {
+      log::Debug("resting: part {}, up {} in its frame: no hold for the pick and the insertion: {}",
                  assembly.part(part).id, fmt::join((R_WP.transpose() * table.up_W).eval(), " "),
                  r.reason);
     }
-    return r.status == contact::ContactStatus::kGrasp;
+    return held;
   };
   const motion::RestingLayout layout = motion::ComputeRestingPoses(assembly, resting_options);
   result.resting_warnings = layout.warnings;
@@ -187,9 +307,16 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   // (contact::GripperBoxes: fingers and palm finger_length + palm_thickness tall, the palm
   // max_opening + 2 finger thicknesses wide, pad_width deep), which holds the contacts.
   const contact::Gripper& g = contacts.gripper();
+  // The suction cup reaches its stem and flange behind the contact.
   if (motion_options.tool_reach == 0) {
-    motion_options.tool_reach = std::hypot(g.finger_length + g.palm_thickness,
-                                           g.max_opening + 2 * g.finger_thickness, g.pad_width);
+    if (contact_options.use_gripper) {
+      motion_options.tool_reach = std::hypot(g.finger_length + g.palm_thickness,
+                                             g.max_opening + 2 * g.finger_thickness, g.pad_width);
+    }
+    if (const auto& cup = contacts.suction()) {
+      motion_options.tool_reach =
+          std::max(motion_options.tool_reach, std::hypot(cup->reach(), cup->flange_radius));
+    }
   }
   const motion::MotionPlan motions = motion::PlanMotions(assembly, sequence.order,
                                                          sequence.removal_paths, plan.X_WP_rest,
@@ -232,25 +359,11 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     }
     query.table_height = layout.table.height;
     query.up = assembly.up();
-    const contact::ContactResult c = contacts.Plan(query);
+    report.choices = contacts.PlanEachTool(query);
+    const contact::ContactResult& c = report.choices.best;
     report.contact_status = c.status;
     report.contact_reason = c.reason;
-    PlanContact& pc = step.contact;
-    pc.mu = contacts.gripper().mu;
-    pc.points_P = c.points_P;
-    pc.normals_P = c.normals_P;
-    if (c.status == contact::ContactStatus::kGrasp) {
-      pc.kind = PlanContact::Kind::kGrasp;
-      pc.quality = c.quality;
-      pc.X_PG = c.X_PG;
-    } else if (c.status == contact::ContactStatus::kPush) {
-      pc.kind = PlanContact::Kind::kPush;
-      pc.force_P = c.force_P;
-      pc.residual = c.quality;
-    } else {
-      pc.kind = PlanContact::Kind::kNone;
-      pc.status = c.reason;
-    }
+    step.contact = ToPlanContact(c, contacts);
   };
   tbb::parallel_for(std::size_t{0}, n, [&](std::size_t k) {
     solve_step(k, motions.motions[k], plan.steps[k], result.steps[k]);
@@ -308,14 +421,13 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     plan_again(other, without_contact(all_steps), "the other ending");
   }
 
-  // Steps still without a contact: the free-space motion planned once more with a gripper held
-  // in it. Both motions above are planned for the part alone, with only a height rule for
-  // whatever holds it, so a grasp that clears the pick and the insertion can still hit the
-  // table or a part in between (the IKEA bookcase's step 5: every such grasp did). Here each
-  // of the step's best grasps that clear its pick and insertion (at most kToolCandidates, best ε
-  // first) is attached to the part (contact::GripperMesh) and RRT-Connect keeps it clear too; the
-  // contact level then checks the new motion as any other, and the first that gives a contact is
-  // kept.
+  // Steps still without a contact: the free-space motion planned once more with a tool held in
+  // it. Both motions above are planned for the part alone, with only a height rule for whatever
+  // holds it, so a hold that clears the pick and the insertion can still hit the table or a part
+  // in between. Here each of the step's best grasps that clear its pick and insertion (at most
+  // kToolCandidates, best ε first), then its best suction hold, is attached to the part
+  // (contact::GripperMesh, contact::SuctionMesh) and RRT-Connect keeps it clear too; the contact
+  // level then checks the new motion as any other, and the first that gives a contact is kept.
   constexpr std::size_t kToolCandidates = 3;
   const std::vector<std::size_t> toolless = without_contact(all_steps);
   std::vector<std::vector<motion::AttachedTool>> tools(n);
@@ -327,7 +439,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     for (std::size_t q : motions.motions[k].resting_parts) {
       query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), plan.X_WP_rest[q]});
     }
-    for (const contact::ContactResult& grasp : contacts.Report(query, kToolCandidates).grasps) {
+    const contact::ContactReport holds = contacts.Report(query, kToolCandidates);
+    for (const contact::ContactResult& grasp : holds.grasps) {
       const contact::GraspPair pair = contact::GraspPairOf(grasp);
       motion::AttachedTool tool;
       tool.mesh_P = contact::GripperMesh(pair, grasp.X_PG, g);
@@ -337,10 +450,18 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       }
       tools[k].push_back(std::move(tool));
     }
-    log::Debug("step {}: {} grasps clear the pick and the insertion", k + 1, tools[k].size());
+    if (holds.suction.status == contact::ContactStatus::kSuction) {
+      const contact::SuctionCup& cup = *contacts.suction();
+      motion::AttachedTool tool;
+      tool.mesh_P = contact::SuctionMesh(holds.suction.X_PC, cup);
+      tool.thinnest = 2 * std::min({cup.stem_radius, 0.5 * cup.cup_height,
+                                    0.5 * cup.flange_thickness});
+      tools[k].push_back(std::move(tool));
+    }
+    log::Debug("step {}: {} holds clear the pick and the insertion", k + 1, tools[k].size());
   });
   plan.times.contact_ms += clock.ElapsedMs();
-  for (std::size_t c = 0; c < kToolCandidates; ++c) {
+  for (std::size_t c = 0; c < kToolCandidates + 1; ++c) {
     motion::MotionOptions held = motion_options;
     held.tools.resize(n);
     std::vector<std::size_t> steps;
@@ -349,8 +470,14 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       steps.push_back(k);
       held.tools[k] = tools[k][c];
     }
-    plan_again(held, steps, fmt::format("grasp {} held", c + 1));
+    plan_again(held, steps, fmt::format("hold {} attached", c + 1));
   }
+  ChooseTools(assembly, contacts, &plan, &result.steps);
+  plan.suction = contacts.suction();
+  plan.has_gripper = contact_options.use_gripper;
+  plan.density = contact_options.density;
+  plan.acceleration = contact_options.acceleration;
+  plan.metres_per_unit = contacts.metres_per_unit();
   plan.times.total_ms = total.ElapsedMs();
 
   std::vector<std::string> problems;

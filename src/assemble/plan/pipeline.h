@@ -90,6 +90,9 @@ struct StepReport {
   std::string motion_message;
   contact::ContactStatus contact_status = contact::ContactStatus::kNone;
   std::string contact_reason;
+  /// The best hold of each tool along the step's final motion (ContactPlanner::PlanEachTool),
+  /// among which the plan's contact was chosen.
+  contact::ContactReport choices;
   double rrt_ms = 0;
 };
 
@@ -111,7 +114,10 @@ struct PipelineResult {
 /// still resting as obstacles, and the table). Resting placements are chosen to leave a grasp
 /// for the pick and the insertion; motions keep clear of the table by the gripper's reach
 /// (options.motion.tool_reach, when 0), and a step left without a contact is planned once more
-/// with the other ending (MotionOptions::descend_onto_insertion). kIncomplete when some step has
+/// with the other ending (MotionOptions::descend_onto_insertion). When the cell has several tools,
+/// each step's contact is chosen among the best hold of each tool so that the sum over the steps
+/// of (1 − HoldScore) plus tool_change_cost per change of tool between consecutive steps is least
+/// (a shortest path over the steps; a push counts as the gripper). kIncomplete when some step has
 /// no motion or no contact (the plan still holds every step, with statuses saying which and why).
 PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequencer,
                            const PipelineOptions& options);

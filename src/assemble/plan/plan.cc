@@ -19,6 +19,7 @@ const char* ToString(PlanContact::Kind kind) {
   switch (kind) {
     case PlanContact::Kind::kNone: return "none";
     case PlanContact::Kind::kGrasp: return "grasp";
+    case PlanContact::Kind::kSuction: return "suction";
     case PlanContact::Kind::kPush: return "push";
   }
   return "none";
@@ -72,6 +73,13 @@ json ContactJson(const PlanContact& c) {
     j["normals"] = {internal::ToJson(c.normals_P[0]), internal::ToJson(c.normals_P[1])};
     j["quality"] = c.quality;
     j["gripper_pose"] = internal::PoseToJson(c.X_PG);
+  } else if (c.kind == PlanContact::Kind::kSuction && !c.points_P.empty() &&
+             !c.normals_P.empty()) {
+    j["point"] = internal::ToJson(c.points_P[0]);
+    j["normal"] = internal::ToJson(c.normals_P[0]);
+    j["quality"] = c.quality;
+    j["utilisation"] = c.utilisation;
+    j["cup_pose"] = internal::PoseToJson(c.X_PC);
   } else if (c.kind == PlanContact::Kind::kPush && !c.points_P.empty() && !c.normals_P.empty()) {
     j["point"] = internal::ToJson(c.points_P[0]);
     j["normal"] = internal::ToJson(c.normals_P[0]);
@@ -97,6 +105,20 @@ json GripperJson(const contact::Gripper& g) {
           {"prefer_from_above", g.prefer_from_above},
           {"mu", g.mu},
           {"cone_edges", g.cone_edges}};
+}
+
+json SuctionJson(const contact::SuctionCup& c) {
+  return {{"cup_radius", c.cup_radius},
+          {"cup_height", c.cup_height},
+          {"compliance", c.compliance},
+          {"stem_radius", c.stem_radius},
+          {"stem_length", c.stem_length},
+          {"flange_radius", c.flange_radius},
+          {"flange_thickness", c.flange_thickness},
+          {"standoff", c.standoff},
+          {"rated_force", c.vacuum_force},
+          {"mu", c.mu},
+          {"safety_factor", c.safety_factor}};
 }
 
 }  // namespace
@@ -141,6 +163,15 @@ std::string PlanToJson(const Plan& plan) {
     j["steps"].push_back(std::move(s));
   }
   if (plan.gripper) j["gripper"] = GripperJson(*plan.gripper);
+  if (plan.suction) {
+    j["suction"] = SuctionJson(*plan.suction);
+    j["loads"] = {{"density", plan.density},
+                  {"acceleration", plan.acceleration},
+                  {"metres_per_unit", plan.metres_per_unit}};
+  }
+  j["tools"] = json::array();
+  if (plan.has_gripper) j["tools"].push_back("gripper");
+  if (plan.suction) j["tools"].push_back("suction");
   j["stats"] = {{"seed", plan.seed},
                 {"time_ms",
                  {{"sequence", plan.times.sequence_ms},

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "assemble/contact/gripper.h"
+#include "assemble/contact/suction.h"
 #include "assemble/geometry/assembly.h"
 
 /// The multi-level plan (`assemble-plan/1`, ../shared/ARCHITECTURE.md and docs/formats.md): the
@@ -18,12 +19,15 @@ namespace assemble::plan {
 
 /// Where the robot touches the moving part. Points, normals and the force are in the part frame.
 struct PlanContact {
-  enum class Kind { kNone, kGrasp, kPush };
+  enum class Kind { kNone, kGrasp, kSuction, kPush };
   Kind kind = Kind::kNone;
-  std::vector<Eigen::Vector3d> points_P;   ///< grasp: 2 points; push: 1
+  std::vector<Eigen::Vector3d> points_P;   ///< grasp: 2 points; suction, push: 1
   std::vector<Eigen::Vector3d> normals_P;  ///< outward surface normals at the points
   Eigen::Vector3d force_P = Eigen::Vector3d::Zero();  ///< push only: force applied at the point
-  double quality = 0;   ///< grasp: Ferrari–Canny ε; push: 0
+  double quality = 0;   ///< grasp: Ferrari–Canny ε; suction: 1 − utilisation; push: 0
+  double utilisation = 0;  ///< suction only: the cup's largest utilisation along the path (≤ 1)
+  /// Suction only: the cup frame C in the part frame (origin at the point, z into the part).
+  Eigen::Isometry3d X_PC = Eigen::Isometry3d::Identity();
   double residual = 0;  ///< push only: relative wrench residual
   double mu = 0.2;      ///< friction coefficient the contact was chosen for
   /// Grasp only: the gripper frame G in the part frame (fingers close along G's y axis, approach
@@ -31,7 +35,7 @@ struct PlanContact {
   Eigen::Isometry3d X_PG = Eigen::Isometry3d::Identity();
   std::string status;   ///< why there is no contact, or how it was chosen
 };
-const char* ToString(PlanContact::Kind kind);  ///< "none", "grasp", "push"
+const char* ToString(PlanContact::Kind kind);  ///< "none", "grasp", "suction", "push"
 
 struct PlanStep {
   std::size_t part = 0;                 ///< index into the assembly
@@ -66,6 +70,13 @@ struct Plan {
   /// The gripper the contacts were chosen for (written as "gripper", so that a checker can
   /// rebuild the fingers).
   std::optional<contact::Gripper> gripper;
+  /// The suction cup, when the cell has one (written as "suction"), and the loads its holds were
+  /// checked for (written as "loads": density kg/m³, acceleration m/s², metres per unit).
+  std::optional<contact::SuctionCup> suction;
+  double density = 0, acceleration = 0, metres_per_unit = 1;
+  /// Whether the cell's gripper was used for contacts (false: a suction-only cell; "gripper" is
+  /// then still written, as the pusher's and the motion level's reach come from it).
+  bool has_gripper = true;
 };
 
 /// Length of the path travelled by the part's bounding-box centre.

@@ -18,6 +18,9 @@
 #include "assemble/common/progress.h"
 #include "assemble/contact/grasp.h"
 #include "assemble/contact/gripper.h"
+#include "assemble/contact/suction.h"
+#include "assemble/geometry/mass_properties.h"
+#include "assemble/geometry/mesh_clean.h"
 #include "assemble/geometry/collision.h"
 #include "assemble/geometry/mesh_penetration.h"
 #include "assemble/io/json_util.h"
@@ -75,6 +78,66 @@ double LowestAlong(const geometry::TriangleMesh& mesh, const Isometry3d& X, cons
 // atan μ.
 bool InCone(const Vector3d& d, const Vector3d& n, double mu) {
   return d.normalized().dot(-n.normalized()) >= std::cos(std::atan(mu)) - 1e-9;
+}
+
+// What holds the part, for messages.
+const char* ToolName(const std::string& kind) {
+  return kind == "grasp" ? "gripper" : kind == "suction" ? "suction cup" : "pusher";
+}
+
+// A number field of an object, required.
+double NumberField(const json& object, const char* name, const std::string& context) {
+  const json& value = Field(object, name, context);
+  ASSEMBLE_INPUT_UNLESS(value.is_number() && std::isfinite(value.get<double>()),
+                        "{}.{}: expected a number", context, name);
+  return value.get<double>();
+}
+
+// The plan's resolved suction cup ("suction"), every field required.
+contact::SuctionCup CupFromJson(const json& j, const std::string& context) {
+  contact::SuctionCup c;
+  c.cup_radius = NumberField(j, "cup_radius", context);
+  c.cup_height = NumberField(j, "cup_height", context);
+  c.compliance = NumberField(j, "compliance", context);
+  c.stem_radius = NumberField(j, "stem_radius", context);
+  c.stem_length = NumberField(j, "stem_length", context);
+  c.flange_radius = NumberField(j, "flange_radius", context);
+  c.flange_thickness = NumberField(j, "flange_thickness", context);
+  c.standoff = NumberField(j, "standoff", context);
+  c.vacuum_force = NumberField(j, "rated_force", context);
+  c.mu = NumberField(j, "mu", context);
+  c.safety_factor = NumberField(j, "safety_factor", context);
+  ASSEMBLE_INPUT_UNLESS(c.cup_radius > 0 && c.cup_height > 0 && c.compliance > 0 &&
+                            c.stem_radius > 0 && c.stem_length > 0 && c.flange_radius > 0 &&
+                            c.flange_thickness > 0 && c.standoff > 0 && c.vacuum_force > 0 &&
+                            c.mu >= 0 && c.safety_factor >= 1,
+                        "{}: sizes and the rated force must be positive, mu >= 0 and the safety "
+                        "factor >= 1",
+                        context);
+  return c;
+}
+
+// The load on a suction cup holding a part of `mass_kg` with its centre of mass at `com_P`, by
+// the ring model (docs/formats.md, written here apart from the planner's): the larger of
+// (S·N + 2 S·M_t / r) and (S·N + S·(T + M_n / r) / μ), over the rated force, with gravity times
+// the load factor along `gravity_P`.
+double CupLoad(const contact::SuctionCup& cup, const Isometry3d& X_PC, const Vector3d& com_P,
+               double mass_kg, double metres_per_unit, double load_factor,
+               const Vector3d& gravity_P) {
+  const Vector3d n = -X_PC.linear().col(2);  // outward normal
+  const Vector3d weight = mass_kg * 9.81 * load_factor * gravity_P;
+  const Vector3d lever = (com_P - X_PC.translation()) * metres_per_unit;
+  const Vector3d force = -weight, moment = -lever.cross(weight);
+  const double normal = force.dot(n);
+  const double pull = normal > 0 ? cup.safety_factor * normal : normal;
+  const double shear = cup.safety_factor * (force - normal * n).norm();
+  const double twist = cup.safety_factor * std::abs(moment.dot(n));
+  const double tilt = cup.safety_factor * (moment - moment.dot(n) * n).norm();
+  const double r = cup.cup_radius * metres_per_unit;
+  const double lift = pull + 2 * tilt / r;
+  const double slide = cup.mu > 0 ? pull + (shear + twist / r) / cup.mu
+                                  : (shear + twist > 0 ? 1e300 : pull);
+  return std::max(lift, slide) / cup.vacuum_force;
 }
 
 }  // namespace
@@ -163,6 +226,20 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
   if (plan.contains("gripper")) {
     gripper = contact::ResolveGripper(
         contact::ParseGripperJson(plan["gripper"].dump(), file + ": gripper"), diagonal);
+  }
+
+  // ---- the suction cup and the loads it was chosen for ----
+  std::optional<contact::SuctionCup> cup;
+  double density = 0, acceleration = 0, metres_per_unit = 1;
+  if (plan.contains("suction")) {
+    cup = CupFromJson(plan["suction"], file + ": suction");
+    const json& loads = Field(plan, "loads", file);
+    density = NumberField(loads, "density", file + ": loads");
+    acceleration = NumberField(loads, "acceleration", file + ": loads");
+    metres_per_unit = NumberField(loads, "metres_per_unit", file + ": loads");
+    ASSEMBLE_INPUT_UNLESS(density > 0 && acceleration >= 0 && metres_per_unit > 0,
+                          "{}: loads: density and metres_per_unit must be > 0, acceleration >= 0",
+                          file);
   }
 
   // ---- sequence ----
@@ -316,6 +393,64 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
             contact::PusherPose(point, normal.normalized(), *gripper));
         tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
       }
+    } else if (kind == "suction") {
+      const Vector3d point = io::internal::Vector3FromJson(
+          Field(contact, "point", context + ".contact"), context + ".contact.point");
+      const Vector3d normal = io::internal::Vector3FromJson(
+          Field(contact, "normal", context + ".contact"), context + ".contact.normal");
+      on_surface(point, "the suction cup's centre");
+      if (!cup || !contact.contains("cup_pose")) {
+        violation(s, -1, "a suction hold without the plan's \"suction\" cup and a \"cup_pose\": "
+                         "the cup cannot be checked");
+      } else {
+        const Isometry3d X_PC =
+            io::internal::PoseFromJson(contact["cup_pose"], context + ".contact.cup_pose");
+        if ((X_PC.translation() - point).norm() > surface_tolerance ||
+            X_PC.linear().col(2).dot(-normal.normalized()) < 1 - 1e-9) {
+          violation(s, -1, "the cup pose is not at the point facing along the inward normal");
+        }
+        // The seal: the surface within the cup's compliance of its lip plane at every test point
+        // (the exact distance to the mesh).
+        double worst = 0;
+        for (const Eigen::Vector2d& q : contact::SealTestPoints(*cup)) {
+          worst = std::max(worst, geometry::PointToSurfaceDistance(
+                                      *part.collision, X_PC * Vector3d(q.x(), q.y(), 0)));
+        }
+        if (worst > cup->compliance + surface_tolerance) {
+          violation(s, -1, fmt::format("the suction cup does not seal: the surface lies {:.4g} "
+                                       "from the lip's plane (compliance {:.4g})",
+                                       worst, cup->compliance));
+        }
+        // The hold: the part's weight on the cup at every pose of the path.
+        const geometry::MassProperties mass =
+            geometry::ComputeMassProperties(part.mesh, geometry::AnalyzeTopology(part.mesh));
+        const double mass_kg = mass.volume * std::pow(metres_per_unit, 3) * density;
+        double load = 0;
+        int worst_pose = 0;
+        for (std::size_t i = 0; i < path.size(); ++i) {
+          const double l = CupLoad(*cup, X_PC, mass.center_of_mass, mass_kg, metres_per_unit,
+                                   1 + acceleration / 9.81, path[i].linear().transpose() * -up);
+          if (l > load) {
+            load = l;
+            worst_pose = static_cast<int>(i);
+          }
+        }
+        if (load > 1 + 1e-6) {
+          violation(s, worst_pose,
+                    fmt::format("the suction cup cannot hold the part here: {:.3g} of its rated "
+                                "force ({:.4g} N, safety factor {:.3g}) for {:.4g} kg",
+                                load, cup->vacuum_force, cup->safety_factor, mass_kg));
+        }
+        tool_mesh = contact::SuctionMesh(X_PC, *cup);
+        tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
+        geometry::CollisionRequest request;
+        request.compute_contacts = false;
+        if (geometry::Collide(*tool, Isometry3d::Identity(), *part.collision,
+                              Isometry3d::Identity(), request)
+                .collides) {
+          violation(s, -1, "the suction cup overlaps the part it holds");
+        }
+      }
     } else if (kind != "none") {
       violation(s, -1, fmt::format("unknown contact kind \"{}\"", kind));
     }
@@ -359,14 +494,14 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
             request.compute_contacts = false;
             if (geometry::Collide(*tool, X, *parts[q].collision, parts[q].X_WP, request).collides) {
               violation(s, pose, fmt::format("the {} hits \"{}\"",
-                                             kind == "grasp" ? "gripper" : "pusher", parts[q].id));
+                                             ToolName(kind), parts[q].id));
               reported_tool = true;
             }
           }
         }
         if (tool && !reported_tool && LowestAlong(tool_mesh, X, up) < table - tolerance) {
           violation(s, pose, fmt::format("the {} goes below the table",
-                                         kind == "grasp" ? "gripper" : "pusher"));
+                                         ToolName(kind)));
           reported_tool = true;
         }
       }

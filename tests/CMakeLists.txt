@@ -74,6 +74,7 @@ assemble_add_test(contact_test
     contact/push_test.cc
     contact/contact_planner_test.cc
     contact/contact_check_test.cc
+    contact/thin_wall_test.cc
     contact/suction_test.cc
   LABELS unit DEPS assemble::contact assemble::disassembly TBB::tbb)
 

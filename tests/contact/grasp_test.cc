@@ -125,6 +125,26 @@ TEST(AntipodalTest, FrictionConeDecidesInclinedFaces) {
   EXPECT_TRUE(across_lean);
 }
 
+TEST(AntipodalTest, FlatAndConvexContactsHaveNoReliefMap) {
+  // Boxes, spheres, the outside of a cylinder: nothing to bridge, the pads as before.
+  for (const geometry::TriangleMesh& mesh :
+       {Box({-0.5, -1, -1.5}, {0.5, 1, 1.5}), testing::Sphere(1.0, 600),
+        geometry::MakeCylinder(1, 3, 48)}) {
+    const std::vector<GraspPair> pairs = Pairs(mesh, TestGripper(3.5));
+    ASSERT_FALSE(pairs.empty());
+    for (const GraspPair& pair : pairs) {
+      ASSERT_NE(pair.relief, nullptr);
+      EXPECT_TRUE(pair.relief->heights()[0].empty());
+      EXPECT_TRUE(pair.relief->heights()[1].empty());
+      for (int k = 0; k < 8; ++k) {  // the frame as without a relief
+        GraspPair bare = pair;
+        bare.relief = nullptr;
+        EXPECT_TRUE(GraspFrame(pair, k, 8).isApprox(GraspFrame(bare, k, 8), 0));
+      }
+    }
+  }
+}
+
 TEST(AntipodalTest, SpherePairsPassThroughTheCentre) {
   const geometry::TriangleMesh sphere = testing::Sphere(1.0, 2000);
   const std::vector<GraspPair> pairs = Pairs(sphere, TestGripper(3));
@@ -166,6 +186,94 @@ TEST(GripperMeshTest, FingersClearThePartAndSitOutsideTheContacts) {
   }
   // Across a box the pads only touch, unless the palm reaches the part (short fingers).
   EXPECT_GT(clear, 0);
+}
+
+geometry::CollisionRequest NoContacts() {
+  geometry::CollisionRequest request;
+  request.compute_contacts = false;
+  return request;
+}
+
+bool BoxHits(const ToolBox& box, const geometry::CollisionMesh& part) {
+  return geometry::Collide(geometry::CollisionMesh(geometry::MakeBox(box.size)), box.X_PB, part,
+                           Eigen::Isometry3d::Identity(), NoContacts())
+      .collides;
+}
+
+// The pairs of a tube (axis z, outer radius 2.2) across its wall: contact 0 outside, contact 1
+// inside.
+std::vector<GraspPair> AcrossTheWall(const geometry::TriangleMesh& tube, const Gripper& gripper) {
+  std::vector<GraspPair> across;
+  for (const GraspPair& pair : Pairs(tube, gripper)) {
+    if (std::hypot(pair.points[0].x(), pair.points[0].y()) > 2.1 && std::abs(pair.axis().z()) < 0.1)
+      across.push_back(pair);
+  }
+  return across;
+}
+
+TEST(GripperMeshTest, APadInsideATubeStandsBackToBridgeItsCurve) {
+  const geometry::TriangleMesh tube = geometry::MakeTube(2, 2.2, 3, 256);
+  const geometry::CollisionMesh part(tube);
+  // D = 4: pads 0.2 wide, 0.0008 standoff; the pad's chord inside radius 2 rises 0.0025.
+  const Gripper gripper = TestGripper(3.5, 0.01);
+  const std::vector<GraspPair> pairs = AcrossTheWall(tube, gripper);
+  ASSERT_GT(pairs.size(), 50u);
+  int held = 0;
+  for (const GraspPair& pair : pairs) {
+    ASSERT_NE(pair.relief, nullptr);
+    EXPECT_TRUE(pair.relief->heights()[0].empty());   // outside: convex
+    EXPECT_FALSE(pair.relief->heights()[1].empty());  // inside: concave
+    // Approached along the tube's axis, from above: the fingers run along the wall.
+    const std::optional<Eigen::Vector3d> down = ApproachAlong(pair, -Eigen::Vector3d::UnitZ());
+    ASSERT_TRUE(down.has_value());
+    const Eigen::Isometry3d X_PG = GraspFrame(pair, 8, 8, Eigen::Vector2d::Zero(), down);
+    // The origin moved towards the inner pad, and the gripper is rebuilt from the frame alone
+    // (a pair from a result has no relief).
+    const Eigen::Vector3d mid = 0.5 * (pair.points[0] + pair.points[1]);
+    const double shift = (X_PG.translation() - mid).dot(pair.axis());
+    EXPECT_GT(shift, 0);
+    EXPECT_LT(shift, 0.01);
+    GraspPair bare = pair;
+    bare.relief = nullptr;
+    const std::array<ToolBox, 3> boxes = GripperBoxes(pair, X_PG, gripper);
+    const std::array<ToolBox, 3> rebuilt = GripperBoxes(bare, X_PG, gripper);
+    for (int b = 0; b < 3; ++b) {
+      EXPECT_TRUE(boxes[b].X_PB.isApprox(rebuilt[b].X_PB, 0));
+      EXPECT_EQ(boxes[b].size, rebuilt[b].size);
+    }
+    // The outer finger where it was; the inner one twice the shift further back, clear of the
+    // concave inside, where a pad on the contact's tangent plane cuts into it.
+    const std::array<ToolBox, 3> flat =
+        GripperBoxes(bare, GraspFrame(bare, 8, 8, Eigen::Vector2d::Zero(), down), gripper);
+    EXPECT_NEAR((boxes[0].X_PB.translation() - flat[0].X_PB.translation()).norm(), 0, 1e-12);
+    EXPECT_NEAR((boxes[1].X_PB.translation() - flat[1].X_PB.translation()).dot(pair.axis()),
+                2 * shift, 1e-12);
+    EXPECT_TRUE(BoxHits(flat[1], part));
+    EXPECT_FALSE(BoxHits(boxes[0], part));
+    held += !BoxHits(boxes[1], part) && !BoxHits(boxes[2], part);
+  }
+  // Near the rims the fingers reach past the tube; elsewhere the palm meets the rim.
+  EXPECT_GT(held, 10);
+}
+
+TEST(GripperMeshTest, APadIsNotSetBackAgainstAStep) {
+  // A cup's floor (0.3 thick, cavity radius 1.5): a pad on it near the wall would meet the wall,
+  // a step no pad bridges; the pairs across the floor near it keep their flat pads.
+  const geometry::TriangleMesh cup = testing::Cup(1.5, 1.7, 2, 0.3);
+  const Gripper gripper = TestGripper(3.5, 0.01);
+  int near_wall = 0;
+  for (const GraspPair& pair : Pairs(cup, gripper)) {
+    if (std::abs(pair.axis().z()) < 0.99 || std::abs(pair.width - 0.3) > 1e-6) continue;
+    const double radius = std::hypot(pair.points[0].x(), pair.points[0].y());
+    if (radius < 1.5 - 0.22) continue;  // a pad may reach the wall (Layout::radius)
+    ++near_wall;
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Isometry3d X_PG = GraspFrame(pair, k, 8);
+      EXPECT_NEAR((X_PG.translation() - 0.5 * (pair.points[0] + pair.points[1])).dot(pair.axis()),
+                  0, 1e-12);
+    }
+  }
+  EXPECT_GT(near_wall, 0);
 }
 
 }  // namespace

@@ -4,8 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
 #include <numbers>
 #include <optional>
+#include <utility>
 
 #include "assemble/common/error.h"
 #include "assemble/contact/grasp_quality.h"
@@ -18,7 +22,193 @@ namespace {
 
 enum class PairOutcome { kKept, kNoExit, kOutsideCone, kOutsideOpening };
 
+constexpr float kBlocked = std::numeric_limits<float>::infinity();
+constexpr float kNothing = -std::numeric_limits<float>::infinity();
+
+// A pad's inner face set back along the closing axis x from its contact (normal `normal`) so
+// that its corners, at most reach_y along y and reach_z along z from the contact, clear the
+// contact's tangent plane by the standoff: the corners sit at set_back·cos θ − reach_y|y·n| −
+// reach_z|z·n| above the plane (θ the angle between the axis and the normal).
+double TangentSetBack(const Eigen::Vector3d& normal, const Eigen::Vector3d& x,
+                      const Eigen::Vector3d& y, const Eigen::Vector3d& z, double reach_y,
+                      double reach_z, double standoff) {
+  const double cos_theta = std::max(std::abs(x.dot(normal)), 1e-3);
+  return (standoff + reach_y * std::abs(y.dot(normal)) + reach_z * std::abs(z.dot(normal))) /
+         cos_theta;
+}
+
+// The farthest a pad's corner lies from its contact, over the pad offsets (kPadOffsetFractions).
+double PadReach(double pad_width, double pad_height) {
+  double reach = 0;
+  for (std::size_t v = 0; v < kPadOffsetFractions.size(); ++v) {
+    const Eigen::Vector2d offset = PadOffset(v, pad_width, pad_height);
+    reach = std::max(reach, std::hypot(pad_width / 2 + std::abs(offset.x()),
+                                       pad_height / 2 + std::abs(offset.y())));
+  }
+  return reach;
+}
+
 }  // namespace
+
+namespace internal {
+
+struct ReliefSurface {
+  explicit ReliefSurface(const geometry::TriangleMesh& part)
+      : mesh(part), caster(mesh), diagonal(mesh.Diagonal()) {}
+  ReliefSurface(const ReliefSurface&) = delete;
+  ReliefSurface& operator=(const ReliefSurface&) = delete;
+  const geometry::TriangleMesh mesh;
+  const geometry::MeshRayCaster caster;  // of `mesh`
+  const double diagonal;
+};
+
+}  // namespace internal
+
+namespace {
+
+// The surface's height at lateral offset v (across the closing axis) from a contact (point c,
+// outward normal n), towards its finger (direction `out`), above the plane through the contact
+// across the axis: the first face a ray meets coming down along −out from just above the highest
+// surface a pad may bridge there (the tangent plane plus max_slope·|v|, plus the standoff).
+// kBlocked when the ray starts inside the part (the surface rises higher), kNothing when it meets
+// nothing.
+float ReliefHeight(const internal::ReliefSurface& surface, const PadRelief::Layout& layout,
+                   const Eigen::Vector3d& c, const Eigen::Vector3d& n, const Eigen::Vector3d& out,
+                   const Eigen::Vector3d& v) {
+  const double plane = -v.dot(n) / out.dot(n);  // the tangent plane's height at v
+  const double start = plane + layout.max_slope * v.norm() + layout.standoff;
+  const std::optional<geometry::MeshRayCaster::Hit> hit =
+      surface.caster.Cast(c + v + start * out, -out, 0, start + 2 * surface.diagonal);
+  if (!hit) return kNothing;
+  if (surface.mesh.FaceNormal(static_cast<std::size_t>(hit->face)).dot(out) < 0) return kBlocked;
+  return static_cast<float>(start - hit->distance);
+}
+
+// One contact's map (rings × sectors heights, PadRelief), or empty when the surface around it
+// rises nowhere above its tangent plane (by an eighth of the standoff) at 16 probes: 8 directions
+// at half the pad's smaller side and at the grid's reach.
+std::vector<float> ReliefMap(const internal::ReliefSurface& surface,
+                             const PadRelief::Layout& layout, const Eigen::Vector3d& c,
+                             const Eigen::Vector3d& n, const Eigen::Vector3d& out) {
+  const auto lateral = [&](double r, double angle) {
+    return Eigen::Vector3d(r * (std::cos(angle) * layout.u + std::sin(angle) * layout.w));
+  };
+  bool concave = false;
+  for (const double r : {0.5 * std::min(layout.pad_width, layout.pad_height), layout.radius}) {
+    for (int i = 0; i < 8 && !concave; ++i) {
+      const Eigen::Vector3d v = lateral(r, 2 * std::numbers::pi * i / 8);
+      const float h = ReliefHeight(surface, layout, c, n, out, v);
+      concave = std::isfinite(h) && h + v.dot(n) / out.dot(n) > layout.standoff / 8;
+    }
+  }
+  if (!concave) return {};
+  std::vector<float> heights(static_cast<std::size_t>(layout.rings * layout.sectors));
+  for (int j = 0; j < layout.rings; ++j) {
+    for (int i = 0; i < layout.sectors; ++i) {
+      heights[static_cast<std::size_t>(j * layout.sectors + i)] =
+          ReliefHeight(surface, layout, c, n, out,
+                       lateral(layout.radius * (j + 1) / layout.rings,
+                               2 * std::numbers::pi * i / layout.sectors));
+    }
+  }
+  return heights;
+}
+
+// A map's height at lateral offset v from its contact: bilinear in radius and angle between the
+// four nodes around it (the contact itself is height 0); kBlocked when any of them is, the
+// highest of them when some have no surface (a rim or an edge between them).
+double MapHeight(const PadRelief::Layout& layout, const std::vector<float>& heights,
+                 const Eigen::Vector3d& v) {
+  const double q =
+      std::min(v.norm() / layout.radius * layout.rings, static_cast<double>(layout.rings));
+  const int j0 = std::min(static_cast<int>(q), layout.rings - 1);  // 0: the contact
+  const double f = q - j0;
+  double a = std::atan2(v.dot(layout.w), v.dot(layout.u)) / (2 * std::numbers::pi);
+  if (a < 0) a += 1;
+  const double s = a * layout.sectors;
+  const int i0 = std::min(static_cast<int>(s), layout.sectors - 1);
+  const int i1 = (i0 + 1) % layout.sectors;
+  const double g = s - i0;
+  const auto node = [&](int j, int i) -> double {
+    return j == 0 ? 0.0 : heights[static_cast<std::size_t>((j - 1) * layout.sectors + i)];
+  };
+  const double h[4] = {node(j0, i0), node(j0, i1), node(j0 + 1, i0), node(j0 + 1, i1)};
+  const double weight[4] = {(1 - f) * (1 - g), (1 - f) * g, f * (1 - g), f * g};
+  double highest = -std::numeric_limits<double>::infinity(), sum = 0;
+  bool missing = false;
+  for (int m = 0; m < 4; ++m) {
+    if (h[m] == kBlocked) return kBlocked;
+    if (h[m] == kNothing) {
+      missing = true;
+      continue;
+    }
+    highest = std::max(highest, h[m]);
+    sum += weight[m] * h[m];
+  }
+  return missing ? highest : sum;
+}
+
+// The extra set-back of each pad (GraspFrame) over GripperBoxes' tangent-plane one in the frame
+// X_PG (before any shift): where contact k has a map, the highest surface under its pad's
+// rectangle (9 × 9 points) plus the standoff, less the tangent-plane set-back; 0 where the
+// rectangle meets a blocked node.
+std::array<double, 2> ConcaveSetBacks(const GraspPair& pair, const Eigen::Isometry3d& X_PG,
+                                      const Eigen::Vector2d& pad_offset) {
+  std::array<double, 2> extra = {0, 0};
+  const PadRelief::Layout& layout = pair.relief->layout();
+  const std::array<std::vector<float>, 2>& maps = pair.relief->heights();
+  const Eigen::Vector3d x = X_PG.linear().col(0);
+  const Eigen::Vector3d y = X_PG.linear().col(1);
+  const Eigen::Vector3d z = X_PG.linear().col(2);
+  const double half_w = layout.pad_width / 2;
+  const double half_h = layout.pad_height / 2;
+  constexpr int kSteps = 8;
+  for (int k = 0; k < 2; ++k) {
+    const std::vector<float>& heights = maps[static_cast<std::size_t>(k)];
+    if (heights.empty()) continue;
+    const Eigen::Vector3d& n = pair.normals[static_cast<std::size_t>(k)];
+    // The pad spans [−half_w, half_w] × [−half_h, half_h] about G's origin in (y, z); the
+    // contact lies at the pad offset from it.
+    double highest = -std::numeric_limits<double>::infinity();
+    for (int a = 0; a <= kSteps && highest != kBlocked; ++a) {
+      for (int b = 0; b <= kSteps && highest != kBlocked; ++b) {
+        const Eigen::Vector3d v = (-half_w + 2 * half_w * a / kSteps - pad_offset.x()) * y +
+                                  (-half_h + 2 * half_h * b / kSteps - pad_offset.y()) * z;
+        highest = std::max(highest, MapHeight(layout, heights, v));
+      }
+    }
+    if (!std::isfinite(highest)) continue;  // blocked, or no surface under the pad at all
+    const double cos_theta = std::max(std::abs(x.dot(n)), 1e-3);
+    const double needed = highest + layout.standoff / cos_theta;
+    const double tangent = TangentSetBack(n, x, y, z, half_w + std::abs(pad_offset.x()),
+                                          half_h + std::abs(pad_offset.y()), layout.standoff);
+    extra[static_cast<std::size_t>(k)] = std::max(0.0, needed - tangent);
+  }
+  return extra;
+}
+
+}  // namespace
+
+PadRelief::PadRelief(std::shared_ptr<const internal::ReliefSurface> surface,
+                     const std::array<Eigen::Vector3d, 2>& points,
+                     const std::array<Eigen::Vector3d, 2>& normals, const Layout& layout)
+    : surface_(std::move(surface)), points_(points), normals_(normals), layout_(layout) {
+  ASSEMBLE_THROW_UNLESS(surface_ != nullptr, "a pad relief needs the part's surface");
+  ASSEMBLE_THROW_UNLESS(layout_.radius > 0 && layout_.rings >= 1 && layout_.sectors >= 3,
+                        "a pad relief needs a grid, got radius {}, {} rings, {} sectors",
+                        layout_.radius, layout_.rings, layout_.sectors);
+}
+
+const std::array<std::vector<float>, 2>& PadRelief::heights() const {
+  std::call_once(once_, [&] {
+    const Eigen::Vector3d x = (points_[1] - points_[0]).normalized();
+    for (int k = 0; k < 2; ++k) {
+      const std::size_t c = static_cast<std::size_t>(k);
+      heights_[c] = ReliefMap(*surface_, layout_, points_[c], normals_[c], k == 0 ? -x : x);
+    }
+  });
+  return heights_;
+}
 
 PartFrameData ComputePartFrameData(const geometry::TriangleMesh& mesh,
                                    const Eigen::Vector3d& center_of_mass) {
@@ -88,7 +278,8 @@ std::vector<GraspPair> FindAntipodalCandidates(const geometry::TriangleMesh& mes
                                                const Gripper& gripper, double duplicate_distance,
                                                AntipodalStats* stats) {
   const std::size_t n = samples.size();
-  const geometry::MeshRayCaster caster(mesh);
+  const auto surface = std::make_shared<const internal::ReliefSurface>(mesh);
+  const geometry::MeshRayCaster& caster = surface->caster;
   const double diagonal = mesh.Diagonal();
   const double t_min = 1e-9 * diagonal;
   const double t_max = 2 * diagonal;
@@ -189,6 +380,18 @@ std::vector<GraspPair> FindAntipodalCandidates(const geometry::TriangleMesh& mes
   local.far_pairs = static_cast<std::size_t>(
       std::count_if(found.begin(), found.end(), [](const auto& f) { return f[1].has_value(); }));
 
+  // 3. The surface around each pair's contacts (PadRelief, cast when first asked for).
+  PadRelief::Layout layout;
+  layout.radius = PadReach(gripper.pad_width, gripper.pad_height);
+  layout.pad_width = gripper.pad_width;
+  layout.pad_height = gripper.pad_height;
+  layout.standoff = gripper.standoff;
+  layout.max_slope = gripper.mu;
+  for (GraspPair& pair : pairs) {
+    OrthonormalTangents(pair.axis(), &layout.u, &layout.w);
+    pair.relief = std::make_shared<const PadRelief>(surface, pair.points, pair.normals, layout);
+  }
+
   if (stats) *stats = local;
   return pairs;
 }
@@ -226,6 +429,15 @@ Eigen::Isometry3d GraspFrame(const GraspPair& pair, int index, int count,
   X_PG.translation() =
       0.5 * (pair.points[0] + pair.points[1]) - pad_offset.x() * X_PG.linear().col(1) -
       pad_offset.y() * z;
+  if (pair.relief) {
+    // A pad bridging a concave surface stands back by `extra`; the origin moves half of it
+    // towards that pad (GripperBoxes reads it back). Not both, and not by a negligible amount.
+    const std::array<double, 2> extra = ConcaveSetBacks(pair, X_PG, pad_offset);
+    const double negligible = 1e-3 * pair.relief->layout().standoff;
+    if ((extra[0] > negligible) != (extra[1] > negligible)) {
+      X_PG.translation() += (extra[0] > negligible ? -extra[0] : extra[1]) / 2 * x;
+    }
+  }
   return X_PG;
 }
 
@@ -240,19 +452,19 @@ std::array<ToolBox, 3> GripperBoxes(const GraspPair& pair, const Eigen::Isometry
   const Eigen::Vector3d offset = 0.5 * (pair.points[0] + pair.points[1]) - X_PG.translation();
   const double reach_y = half_w + std::abs(y.dot(offset));
   const double reach_z = half_h + std::abs(z.dot(offset));
-  // Set-back of a pad's inner face from its contact, along the closing axis: the pad's corners
-  // (at most reach_y along y and reach_z along z from the contact) sit at
-  // set_back·cos θ − reach_y|y·n| − reach_z|z·n| above the tangent plane (θ the angle between
-  // the axis and the normal); make that the standoff.
+  // Set-back of a pad's inner face from its contact, along the closing axis: its corners clear
+  // the tangent plane by the standoff.
   auto set_back = [&](const Eigen::Vector3d& normal) {
-    const double cos_theta = std::max(std::abs(x.dot(normal)), 1e-3);
-    return (gripper.standoff + reach_y * std::abs(y.dot(normal)) +
-            reach_z * std::abs(z.dot(normal))) /
-           cos_theta;
+    return TangentSetBack(normal, x, y, z, reach_y, reach_z, gripper.standoff);
   };
+  // G's origin off the contacts' midpoint along x by `shift` (GraspFrame: the pad on that side
+  // bridges a concave surface): that pad stands 2|shift| further back. Rounding is no shift.
+  double shift = -x.dot(offset);
+  if (std::abs(shift) < 1e-6 * gripper.standoff) shift = 0;
   const double half_width = pair.width / 2;
-  const double inner0 = -half_width - set_back(pair.normals[0]);  // finger 0's inner face, G's x
-  const double inner1 = half_width + set_back(pair.normals[1]);
+  // The inner faces in G's x: finger 0's, then finger 1's.
+  const double inner0 = -shift - half_width - set_back(pair.normals[0]) - 2 * std::max(0.0, -shift);
+  const double inner1 = -shift + half_width + set_back(pair.normals[1]) + 2 * std::max(0.0, shift);
   const double t = gripper.finger_thickness;
   const double tip = half_h;
   const double base = half_h - gripper.finger_length;

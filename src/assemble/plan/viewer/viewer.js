@@ -1,7 +1,8 @@
 // The assemble plan viewer: steps through an assemble-plan/1 plan with three.js (Debian's
 // libjs-three r111, global THREE, and its examples/js OrbitControls). Static page: the plan and
 // the meshes come from plan-data.js (window.ASSEMBLE_PLAN), so it works from file:// as well as
-// from a web server, offline.
+// from a web server, offline. Each step draws the tool that holds the part (the plan's gripper
+// or suction cup, as the planner models it), moving with it.
 (function () {
   'use strict';
 
@@ -13,6 +14,9 @@
     path: 0xffd166,
     table: 0x3a4047,
     holder: 0x9c8052,
+    gripper: 0xb4b9bf,  // fingers and palm, semi-transparent
+    cup: 0x7fb3e6,      // the suction cup's body
+    stem: 0x9aa0a6,     // its stem and flange
   };
   // The panel's words for a part's resting_status (others: 'on the table').
   const RESTS = {
@@ -42,6 +46,124 @@
     const p = new THREE.Vector3(), q = new THREE.Quaternion(), s = new THREE.Vector3();
     matrixFromPose(pose).decompose(p, q, s);
     return { p: p, q: q };
+  }
+
+  function finiteNumbers(values) {
+    return values.every(function (x) { return typeof x === 'number' && Number.isFinite(x); });
+  }
+  function isVector(a) { return Array.isArray(a) && a.length === 3 && finiteNumbers(a); }
+  function isPose(pose) {
+    return Array.isArray(pose) && pose.length >= 3 &&
+        pose.slice(0, 3).every(function (row) {
+          return Array.isArray(row) && row.length === 4 && finiteNumbers(row);
+        });
+  }
+
+  // ---- the tools, as the planner models them (src/assemble/contact) ----
+  // Each solid: {solid, shape: 'box' | 'cylinder', size [x, y, z] (box) or radius and length
+  // (cylinder, along its local z), position and quaternion in the part frame}. null when the
+  // plan lacks what the tool needs (an older plan: then only the markers are drawn).
+
+  // contact::TangentSetBack: how far a pad's inner face stands back from its contact along the
+  // closing axis x so that the pad's corners (reach_y, reach_z from the contact) clear the
+  // contact's tangent plane by the standoff.
+  function tangentSetBack(normal, x, y, z, reachY, reachZ, standoff) {
+    const cosTheta = Math.max(Math.abs(x.dot(normal)), 1e-3);
+    return (standoff + reachY * Math.abs(y.dot(normal)) + reachZ * Math.abs(z.dot(normal))) /
+        cosTheta;
+  }
+
+  // contact::GripperBoxes: finger 0, finger 1 and the palm for a grasp, from the plan's gripper
+  // (resolved lengths) and the contact's points, outward normals and gripper_pose (X_PG).
+  function gripperSolids(contact, g) {
+    if (!g || !isPose(contact.gripper_pose) || !Array.isArray(contact.points) ||
+        contact.points.length !== 2 || !contact.points.every(isVector) ||
+        !Array.isArray(contact.normals) || contact.normals.length !== 2 ||
+        !contact.normals.every(isVector)) {
+      return null;
+    }
+    const lengths = [g.pad_width, g.pad_height, g.finger_thickness, g.finger_length,
+                     g.palm_thickness, g.max_opening, g.standoff];
+    if (!finiteNumbers(lengths)) return null;
+    const X = matrixFromPose(contact.gripper_pose);
+    const x = new THREE.Vector3(), y = new THREE.Vector3(), z = new THREE.Vector3();
+    X.extractBasis(x, y, z);
+    const origin = new THREE.Vector3().setFromMatrixPosition(X);
+    const p0 = new THREE.Vector3().fromArray(contact.points[0]);
+    const p1 = new THREE.Vector3().fromArray(contact.points[1]);
+    const n0 = new THREE.Vector3().fromArray(contact.normals[0]);
+    const n1 = new THREE.Vector3().fromArray(contact.normals[1]);
+    const halfW = g.pad_width / 2, halfH = g.pad_height / 2;
+    // A pad offset: the contacts lie this far from the pads' centres (G's origin) in y and z.
+    const offset = p0.clone().add(p1).multiplyScalar(0.5).sub(origin);
+    const reachY = halfW + Math.abs(y.dot(offset));
+    const reachZ = halfH + Math.abs(z.dot(offset));
+    const setBack = function (n) { return tangentSetBack(n, x, y, z, reachY, reachZ, g.standoff); };
+    // G's origin off the contacts' midpoint along x: the pad on that side bridges a concave
+    // surface and stands twice that further back.
+    let shift = -x.dot(offset);
+    if (Math.abs(shift) < 1e-6 * g.standoff) shift = 0;
+    const halfWidth = p0.distanceTo(p1) / 2;
+    const inner0 = -shift - halfWidth - setBack(n0) - 2 * Math.max(0, -shift);
+    const inner1 = -shift + halfWidth + setBack(n1) + 2 * Math.max(0, shift);
+    const t = g.finger_thickness;
+    const tip = halfH;
+    const base = halfH - g.finger_length;
+    const palmHalf = Math.max(g.max_opening / 2, -inner0, inner1) + t;
+    const q = new THREE.Quaternion().setFromRotationMatrix(X);
+    const box = function (solid, lo, hi) {  // lo, hi: corners in G
+      const centre = new THREE.Vector3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2,
+                                       (lo[2] + hi[2]) / 2).applyMatrix4(X);
+      return { solid: solid, shape: 'box', size: [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]],
+               position: centre, quaternion: q.clone() };
+    };
+    const solids = [box('finger', [inner0 - t, -halfW, base], [inner0, halfW, tip]),
+                    box('finger', [inner1, -halfW, base], [inner1 + t, halfW, tip]),
+                    box('palm', [-palmHalf, -halfW, base - g.palm_thickness],
+                        [palmHalf, halfW, base])];
+    const valid = solids.every(function (b) {
+      return finiteNumbers(b.size) && b.size.every(function (v) { return v > 0; });
+    });
+    return valid ? solids : null;
+  }
+
+  // contact::SuctionSolids: the cup body, the stem and the flange, cylinders along −z of the cup
+  // frame C (cup_pose, X_PC: origin at the contact, z into the part), one after the other from
+  // compliance + standoff behind the contact.
+  function suctionSolids(contact, cup) {
+    if (!cup || !isPose(contact.cup_pose)) return null;
+    const lengths = [cup.cup_radius, cup.cup_height, cup.compliance, cup.stem_radius,
+                     cup.stem_length, cup.flange_radius, cup.flange_thickness, cup.standoff];
+    if (!finiteNumbers(lengths)) return null;
+    const X = matrixFromPose(contact.cup_pose);
+    const q = new THREE.Quaternion().setFromRotationMatrix(X);
+    const along = function (solid, begin, radius, length) {
+      return { solid: solid, shape: 'cylinder', radius: radius, length: length,
+               position: new THREE.Vector3(0, 0, -(begin + length / 2)).applyMatrix4(X),
+               quaternion: q.clone() };
+    };
+    const body = cup.compliance + cup.standoff;
+    const stem = body + cup.cup_height;
+    const flange = stem + cup.stem_length;
+    const solids = [along('cup', body, cup.cup_radius, cup.cup_height),
+                    along('stem', stem, cup.stem_radius, cup.stem_length),
+                    along('flange', flange, cup.flange_radius, cup.flange_thickness)];
+    const valid = solids.every(function (c) { return c.radius > 0 && c.length > 0; });
+    return valid ? solids : null;
+  }
+
+  // The tool that holds a step, or null: {tool: 'gripper' | 'suction', solids}.
+  function toolFor(contact, plan) {
+    if (!contact) return null;
+    if (contact.kind === 'grasp') {
+      const solids = gripperSolids(contact, plan.gripper);
+      return solids ? { tool: 'gripper', solids: solids } : null;
+    }
+    if (contact.kind === 'suction') {
+      const solids = suctionSolids(contact, plan.suction);
+      return solids ? { tool: 'suction', solids: solids } : null;
+    }
+    return null;
   }
 
   function fmt(x, digits) {
@@ -197,36 +319,100 @@
     controls.target.copy(center);
     controls.update();
 
-    // ---- contact markers and path line (rebuilt per step) ----
+    // ---- contact markers, the tool and the path line (built once per step) ----
     const markerRadius = 0.012 * size;
     let overlay = new THREE.Group();
     scene.add(overlay);
+    const toolMaterials = {
+      gripper: new THREE.MeshStandardMaterial({
+        color: COLORS.gripper, metalness: 0.2, roughness: 0.5, transparent: true, opacity: 0.5,
+        depthWrite: false, side: THREE.DoubleSide }),
+      cup: new THREE.MeshStandardMaterial({
+        color: COLORS.cup, metalness: 0.05, roughness: 0.6, transparent: true, opacity: 0.75,
+        depthWrite: false, side: THREE.DoubleSide }),
+      stem: new THREE.MeshStandardMaterial({
+        color: COLORS.stem, metalness: 0.2, roughness: 0.5, transparent: true, opacity: 0.6,
+        depthWrite: false, side: THREE.DoubleSide }),
+    };
+
+    // The tool's solids as meshes in the part frame (the group follows the moving part); each
+    // mesh's userData.tool says what it is (for the summary in assembleViewer.state()).
+    function toolMeshes(tool) {
+      return tool.solids.map(function (s) {
+        let geometry, material;
+        if (s.shape === 'box') {
+          geometry = new THREE.BoxBufferGeometry(s.size[0], s.size[1], s.size[2]);
+          material = toolMaterials.gripper;
+        } else {
+          geometry = new THREE.CylinderBufferGeometry(s.radius, s.radius, s.length, 32);
+          geometry.rotateX(Math.PI / 2);  // three's cylinders run along y; the tool's along z
+          material = s.solid === 'cup' ? toolMaterials.cup : toolMaterials.stem;
+        }
+        const mesh = new THREE.Mesh(geometry, material);
+        mesh.position.copy(s.position);
+        mesh.quaternion.copy(s.quaternion);
+        mesh.renderOrder = 1;  // after the opaque parts
+        mesh.userData.tool = { tool: tool.tool, solid: s.solid, shape: s.shape };
+        if (s.shape === 'box') mesh.userData.tool.size = s.size.slice();
+        else { mesh.userData.tool.radius = s.radius; mesh.userData.tool.length = s.length; }
+        return mesh;
+      });
+    }
 
     function contactGroup(contact) {
       const group = new THREE.Group();
       if (!contact || !contact.kind || contact.kind === 'none') return group;
+      const tool = toolFor(contact, plan);
+      // Where the tool is drawn, the marker stays smaller than it (inside the cup, between the
+      // pads), so that it does not hide the tool.
+      let radius = markerRadius;
+      if (tool && tool.tool === 'suction') radius = Math.min(radius, 0.3 * plan.suction.cup_radius);
+      if (tool && tool.tool === 'gripper') radius = Math.min(radius, 0.3 * plan.gripper.pad_width);
       const material = new THREE.MeshBasicMaterial({ color: COLORS.contact });
-      const sphere = new THREE.SphereBufferGeometry(markerRadius, 16, 12);
-      const points = contact.kind === 'grasp' ? contact.points : [contact.point];
-      points.forEach(function (p) {
+      const sphere = new THREE.SphereBufferGeometry(radius, 16, 12);
+      const points = (contact.kind === 'grasp' ? contact.points : [contact.point]) || [];
+      points.filter(isVector).forEach(function (p) {
         const s = new THREE.Mesh(sphere, material);
         s.position.fromArray(p);
         group.add(s);
       });
-      if (contact.kind === 'grasp') {
+      if (contact.kind === 'grasp' && points.length === 2 && points.every(isVector)) {
         const line = new THREE.BufferGeometry().setFromPoints(
             points.map(function (p) { return new THREE.Vector3().fromArray(p); }));
         group.add(new THREE.Line(line, new THREE.LineBasicMaterial({ color: COLORS.contact })));
-      } else if (contact.kind === 'push') {
+      } else if (contact.kind === 'push' && isVector(contact.force) && isVector(contact.point)) {
         const dir = new THREE.Vector3().fromArray(contact.force).normalize();
         const length = 0.15 * size;
         const origin = new THREE.Vector3().fromArray(contact.point)
-            .sub(dir.clone().multiplyScalar(length + markerRadius));
+            .sub(dir.clone().multiplyScalar(length + radius));
         group.add(new THREE.ArrowHelper(dir, origin, length, COLORS.contact, 0.3 * length,
                                         0.15 * length));
       }
+      if (tool) {
+        const solids = new THREE.Group();
+        solids.name = 'tool';
+        toolMeshes(tool).forEach(function (mesh) { solids.add(mesh); });
+        group.add(solids);
+      }
       return group;
     }
+
+    // The legend names the tools the plan draws.
+    const drawn = {};
+    plan.steps.forEach(function (step) {
+      const tool = toolFor(step.contact, plan);
+      if (tool) drawn[tool.tool] = true;
+    });
+    [['gripper', COLORS.gripper, 'gripper'], ['suction', COLORS.cup, 'suction cup']].forEach(
+        function (entry) {
+          if (!drawn[entry[0]]) return;
+          const key = document.createElement('span');
+          key.id = entry[0] + '-key';
+          key.style.background = '#' + entry[1].toString(16).padStart(6, '0');
+          const legend = document.getElementById('legend');
+          legend.appendChild(key);
+          legend.appendChild(document.createTextNode(entry[2]));
+        });
 
     // Path sampling: poses with cumulative arc length of the part's centroid (plus a rotation term).
     function preparePath(step) {
@@ -261,6 +447,7 @@
     const stepCount = plan.steps.length;  // viewer steps: 0 = blueprint, k = plan step k - 1
     let current = 0, progress = 1, playing = false;
     const order = plan.sequence;
+    const stepOverlays = [];  // per plan step: {markers, path}, built when first shown
 
     function place(id, pose, color, opacity) {
       const o = objects[id];
@@ -294,22 +481,33 @@
         });
         const pose = poseAt(k, progress);
         place(step.part, pose, COLORS.moving, 1);
-        const markers = contactGroup(step.contact);
+        // The markers and the tool, in the part frame, follow the moving part.
+        if (!stepOverlays[k]) {
+          const o = objects[step.part];
+          const line = new THREE.BufferGeometry().setFromPoints(prepared[k].poses.map(function (x) {
+            return o.centroid.clone().applyQuaternion(x.q).add(x.p);
+          }));
+          stepOverlays[k] = {
+            markers: contactGroup(step.contact),
+            path: new THREE.Line(line, new THREE.LineBasicMaterial({ color: COLORS.path })),
+          };
+        }
+        const markers = stepOverlays[k].markers;
+        const solids = markers.getObjectByName('tool');
+        if (solids) solids.visible = toolsShown();
         markers.position.copy(pose.p);
         markers.quaternion.copy(pose.q);
         overlay.add(markers);
-        const o = objects[step.part];
-        const line = new THREE.BufferGeometry().setFromPoints(prepared[k].poses.map(function (x) {
-          return o.centroid.clone().applyQuaternion(x.q).add(x.p);
-        }));
-        overlay.add(new THREE.Line(line, new THREE.LineBasicMaterial({ color: COLORS.path })));
+        overlay.add(stepOverlays[k].path);
         const c = step.contact || {};
         label('step-label', current + ' of ' + stepCount);
         label('part-label', step.part);
         label('static-label', step.static.length ? step.static.join(', ') : 'nothing (base part)');
         label('contact-label', c.kind === 'grasp' ? 'two-finger grasp'
+                               : c.kind === 'suction' ? 'suction cup'
                                : c.kind === 'push' ? 'push point' : 'none');
         label('quality-label', c.kind === 'grasp' ? 'ε = ' + fmt(c.quality)
+                               : c.kind === 'suction' ? 'utilisation ' + fmt(c.utilisation)
                                : c.kind === 'push' ? 'residual ' + fmt(c.residual) : '–');
         label('path-label', step.path.length + ' poses, length ' + fmt(step.path_length) + ' ' +
               (plan.units || ''));
@@ -322,6 +520,11 @@
     }
 
     function render() { renderer.render(scene, camera); }
+
+    // The "tool" checkbox hides the gripper or cup (to see the contacts behind it).
+    const toolBox = document.getElementById('show-tools');
+    function toolsShown() { return !toolBox || toolBox.checked; }
+    if (toolBox) toolBox.addEventListener('change', function () { show(current, progress); });
 
     // ---- controls ----
     const slider = document.getElementById('step-slider');
@@ -377,7 +580,9 @@
     const startT = query.has('t') ? parseFloat(query.get('t')) : 1;
     show(Number.isFinite(startStep) ? startStep : 0, Number.isFinite(startT) ? startT : 1);
 
-    // A small API for tests and scripts.
+    // A small API for tests and scripts: state().tools lists the tool solids drawn now (tool,
+    // solid, shape, size or radius and length, the mesh's extent, part-frame and world pose,
+    // visible).
     window.assembleViewer = {
       stepCount: stepCount,
       show: show,
@@ -387,7 +592,24 @@
           const m = objects[p.id].mesh;
           poses[p.id] = { position: m.position.toArray(), quaternion: m.quaternion.toArray() };
         });
-        return { step: current, t: progress, poses: poses };
+        // The tool drawn now: one entry per solid, part frame and world.
+        const tools = [];
+        overlay.updateMatrixWorld(true);
+        overlay.traverse(function (node) {
+          if (!node.userData || !node.userData.tool) return;
+          const entry = JSON.parse(JSON.stringify(node.userData.tool));
+          if (!node.geometry.boundingBox) node.geometry.computeBoundingBox();
+          entry.extent = node.geometry.boundingBox.getSize(new THREE.Vector3()).toArray();
+          entry.position = node.position.toArray();
+          entry.quaternion = node.quaternion.toArray();
+          entry.world_position = node.getWorldPosition(new THREE.Vector3()).toArray();
+          entry.world_quaternion = node.getWorldQuaternion(new THREE.Quaternion()).toArray();
+          let visible = true;
+          node.traverseAncestors(function (a) { if (!a.visible) visible = false; });
+          entry.visible = visible && node.visible;
+          tools.push(entry);
+        });
+        return { step: current, t: progress, poses: poses, tools: tools };
       },
     };
     document.body.dataset.ready = '1';

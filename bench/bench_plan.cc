@@ -1,6 +1,7 @@
 // bench_plan: the whole multi-level plan (`assemble plan` without writing files) on real
 // assemblies, as a Markdown table: parts, how many steps are complete (a motion and a contact),
-// time per level and in all, peak memory, and whether the independent check passes.
+// the tool that holds the part in each step (G grasp, S suction, P push, - none), time per level
+// and in all, peak memory, whether the independent check passes, and why a plan is not complete.
 //
 //   bench_plan [--time-limit S] [FOLDER...]   default: every assembly under ASSEMBLE_ASSEMBLIES_DIR
 //   bench_plan --row FOLDER S                 one row, in this process
@@ -38,9 +39,20 @@ int MeasureRow(const fs::path& folder, double time_limit) {
     const plan::PipelineResult result = plan::RunPipeline(loaded.assembly, sequencer, options);
     const plan::Plan& p = result.plan;
     std::size_t complete = 0;
+    std::string tools;
     for (const plan::StepReport& s : result.steps) {
       complete += s.motion_status == motion::MotionStatus::kSolved &&
                   s.contact_status != contact::ContactStatus::kNone;
+      tools += s.contact_status == contact::ContactStatus::kGrasp     ? 'G'
+               : s.contact_status == contact::ContactStatus::kSuction ? 'S'
+               : s.contact_status == contact::ContactStatus::kPush    ? 'P'
+                                                                      : '-';
+    }
+    // Why not complete: the first problem, cut at a table cell's width.
+    std::string reason = result.message.substr(0, result.message.find(';'));
+    if (reason.size() > 120) reason = reason.substr(0, 117) + "...";
+    for (char& c : reason) {
+      if (c == '|') c = '/';
     }
     std::string verified = "-";
     if (result.status != plan::PipelineResult::Status::kNoSequence) {
@@ -53,10 +65,12 @@ int MeasureRow(const fs::path& folder, double time_limit) {
                          : result.status == plan::PipelineResult::Status::kIncomplete
                              ? "incomplete"
                              : "no sequence";
-    std::printf("| %s | %zu | %s | %zu / %zu | %.0f | %.0f | %.0f | %.0f | %.0f | %s | %.0f |\n",
-                Label(folder).c_str(), loaded.assembly.num_parts(), status, complete,
-                loaded.assembly.num_parts(), load_ms, p.times.sequence_ms, p.times.motion_ms,
-                p.times.contact_ms, load_ms + p.times.total_ms, verified.c_str(), PeakRssMb());
+    std::printf(
+        "| %s | %zu | %s | %zu / %zu | %s | %.0f | %.0f | %.0f | %.0f | %.0f | %s | %.0f | %s |\n",
+        Label(folder).c_str(), loaded.assembly.num_parts(), status, complete,
+        loaded.assembly.num_parts(), tools.empty() ? "-" : tools.c_str(), load_ms,
+        p.times.sequence_ms, p.times.motion_ms, p.times.contact_ms, load_ms + p.times.total_ms,
+        verified.c_str(), PeakRssMb(), reason.empty() ? "-" : reason.c_str());
     return result.status == plan::PipelineResult::Status::kComplete ? 0 : 1;
   } catch (const std::exception& e) {
     std::printf("| %s | failed: %s |\n", Label(folder).c_str(), e.what());
@@ -77,12 +91,15 @@ int Main(int argc, char** argv) {
   std::printf("machine: %s\n\n", MachineLine().c_str());
   std::printf(
       "target: total under 1.5 s median. total = load + sequence (setup included) + motion + "
-      "contact; complete = steps with a motion and a contact; check = assemble verify on the "
-      "written plan. Sequence time limit %.0f s.\n\n",
+      "contact; complete = steps with a motion and a contact; tools = what holds the part in "
+      "each step, in assembly order (G grasp, S suction cup, P push, - none); check = assemble "
+      "verify on the written plan; why = the first incomplete step. Sequence time limit %.0f "
+      "s.\n\n",
       time_limit);
   std::printf(
-      "| assembly | parts | plan | complete steps | load ms | sequence ms | motion ms | contact ms "
-      "| total ms | check | peak RSS MB |\n|---|--:|---|--:|--:|--:|--:|--:|--:|---|--:|\n");
+      "| assembly | parts | plan | complete steps | tools | load ms | sequence ms | motion ms "
+      "| contact ms | total ms | check | peak RSS MB | why |\n"
+      "|---|--:|---|--:|---|--:|--:|--:|--:|--:|---|--:|---|\n");
   int result = 0;
   for (const fs::path& folder : folders) {
     const int status =

@@ -26,7 +26,7 @@ TEST(ContactExecutabilityCheckTest, AcceptsAGraspableRemovalAndRejectsABuriedOne
          {"peg", geometry::MakeCylinder(0.45, top + 1, 32)
                      .Transformed(contact::testing::Translation(0, 0, (top - 1) / 2))}});
     contact::ContactOptions gripper_only;
-    gripper_only.suction.reset();
+    gripper_only.suction.clear();
     const ContactExecutabilityCheck check(assembly, gripper_only);
     EXPECT_NEAR(check.table_height(), -1.5, 1e-12);
     Removal removal;

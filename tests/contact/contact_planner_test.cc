@@ -162,7 +162,7 @@ TEST(ContactPlannerTest, TheTableRejectsGraspsReachingBelowIt) {
       testing::MakeAssembly({{"tile", Box({-1, -1, -0.005}, {1, 1, 0.005})}});
   ContactOptions options;
   options.allow_push = false;
-  options.suction.reset();  // a gripper-only cell (a cup on its top face would carry it)
+  options.suction.clear();  // a gripper-only cell (a cup on its top face would carry it)
   ContactPlanner planner(options, 6.0);
   ContactQuery q;
   q.part = &assembly.geometry(0);
@@ -291,7 +291,7 @@ TEST_F(PegInHoleTest, TheLazyRankingIsExactlyTheRankingOfEveryEpsilon) {
   const Gripper gripper = ResolveGripper(options.gripper, 6.0);
   for (std::size_t part : {0u, 1u}) {
     SCOPED_TRACE(assembly_.part(part).id);
-    const PartContactModel model(assembly_.geometry(part), gripper, std::nullopt, options);
+    const PartContactModel model(assembly_.geometry(part), gripper, {}, options);
     const geometry::TriangleMesh& mesh = assembly_.part(part).mesh;
     const double spacing = std::sqrt(mesh.SurfaceArea() / model.samples().size());
     AntipodalStats eager_stats;

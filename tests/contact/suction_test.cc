@@ -119,9 +119,9 @@ class FlatPanelTest : public ::testing::Test {
   static ContactOptions Cell(double rated_force) {
     ContactOptions options;
     options.gripper.max_opening = 120;  // narrower than the panel both ways
-    options.suction = SuctionParams{};
-    options.suction->cup_radius = 15;
-    options.suction->rated_force = rated_force;
+    options.suction = {SuctionParams{}};
+    options.suction[0].cup_radius = 15;
+    options.suction[0].rated_force = rated_force;
     options.metres_per_unit = 1e-3;
     return options;
   }
@@ -152,7 +152,7 @@ TEST_F(FlatPanelTest, OnlyTheSuctionCupCanCarryIt) {
 
   // Without the cup: nothing holds it (the push is refused too: it only slides on the table).
   ContactOptions gripper_only = Cell(50);
-  gripper_only.suction.reset();
+  gripper_only.suction.clear();
   const ContactResult none = ContactPlanner(gripper_only, 360).Plan(Lift());
   EXPECT_NE(none.status, ContactStatus::kGrasp);
   EXPECT_NE(none.status, ContactStatus::kSuction);
@@ -207,7 +207,7 @@ TEST_F(FlatPanelTest, TheCupMustClearStaticParts) {
 TEST(SuctionTest, TheCellNeedsATool) {
   ContactOptions options;
   options.use_gripper = false;
-  options.suction.reset();
+  options.suction.clear();
   EXPECT_THROW(ContactPlanner(options, 1), InputError);
 }
 
@@ -232,10 +232,10 @@ TEST(ToolFileTest, ReadsBothToolsAndTheCell) {
   EXPECT_TRUE(options.use_gripper);
   EXPECT_EQ(options.gripper.max_opening, 0.08);
   EXPECT_EQ(options.gripper.mu, 0.4);
-  ASSERT_TRUE(options.suction);
-  EXPECT_EQ(options.suction->cup_radius, 0.015);
-  EXPECT_EQ(options.suction->rated_force, 40);
-  EXPECT_EQ(options.suction->safety_factor, 3);
+  ASSERT_EQ(options.suction.size(), 1u);
+  EXPECT_EQ(options.suction[0].cup_radius, 0.015);
+  EXPECT_EQ(options.suction[0].rated_force, 40);
+  EXPECT_EQ(options.suction[0].safety_factor, 3);
   EXPECT_EQ(options.density, 7850);
   EXPECT_EQ(options.acceleration, 2);
   EXPECT_EQ(options.tool_change_cost, 1);
@@ -243,7 +243,13 @@ TEST(ToolFileTest, ReadsBothToolsAndTheCell) {
   const ContactOptions cup_only =
       ParseToolsJson(R"({"tools": [{"kind": "suction", "cup_radius": 5}]})", "cell.json");
   EXPECT_FALSE(cup_only.use_gripper);
-  EXPECT_TRUE(cup_only.suction);
+  EXPECT_EQ(cup_only.suction.size(), 1u);
+  // A cup changer: several cups.
+  const ContactOptions changer = ParseToolsJson(
+      R"({"tools": [{"kind": "suction", "cup_radius": 5}, {"kind": "suction", "cup_radius": 20}]})",
+      "cell.json");
+  ASSERT_EQ(changer.suction.size(), 2u);
+  EXPECT_EQ(changer.suction[1].cup_radius, 20);
 }
 
 TEST(ToolFileTest, BadFilesNameTheFileAndTheProblem) {
@@ -261,8 +267,8 @@ TEST(ToolFileTest, BadFilesNameTheFileAndTheProblem) {
        "safety_factor"},
       {R"({"tools": [{"kind": "suction", "cup_radius": 1, "size": 3}]})",
        "unknown suction cup field 'size'"},
-      {R"({"tools": [{"kind": "suction", "cup_radius": 1}, {"kind": "suction", "cup_radius": 2}]})",
-       "a second suction cup"},
+      {R"({"tools": [{"kind": "gripper", "max_opening": 1}, {"kind": "gripper", "max_opening": 2}]})",
+       "a second gripper"},
       {R"({"tools": [{"kind": "suction", "cup_radius": 1}], "density": -3})", "density"},
       {R"({"format": "other/1", "tools": [{"kind": "suction", "cup_radius": 1}]})", "format"},
       {R"([1, 2])", "expected a JSON object"},

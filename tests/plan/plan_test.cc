@@ -88,7 +88,7 @@ TEST(RunPipelineTest, ARestingPlacementIsCheckedForAGraspAwayFromTheAssemblySite
     }
   } sequencer;
   PipelineOptions options;
-  options.contact.suction.reset();  // the grasps are the point here (a cup would take the top)
+  options.contact.suction.clear();  // the grasps are the point here (a cup would take the top)
   const PipelineResult result = RunPipeline(assembly, sequencer, options);
   ASSERT_EQ(result.plan.sequence, (std::vector<std::size_t>{0, 1}));
   for (const std::string& warning : result.resting_warnings) {
@@ -117,7 +117,7 @@ TEST(RunPipelineTest, EachStepsToolIsChosenByQualityAndToolChanges) {
   const auto plan_with = [&](double change_cost, bool suction) {
     PipelineOptions options;
     options.contact.tool_change_cost = change_cost;
-    if (!suction) options.contact.suction.reset();
+    if (!suction) options.contact.suction.clear();
     PhysicsSequencer sequencer(disassembly::RemovalOptions{}, disassembly::PlannerOptions{},
                                options.contact);
     return RunPipeline(assembly, sequencer, options);
@@ -155,10 +155,10 @@ TEST(RunPipelineTest, EachStepsToolIsChosenByQualityAndToolChanges) {
   for (const PlanStep& step : gripper_only.plan.steps) {
     EXPECT_NE(step.contact.kind, PlanContact::Kind::kSuction);
   }
-  EXPECT_FALSE(gripper_only.plan.suction);
+  EXPECT_TRUE(gripper_only.plan.suction.empty());
   const nlohmann::json j = nlohmann::json::parse(PlanToJson(free.plan));
   EXPECT_EQ(j["tools"], nlohmann::json::array({"gripper", "suction"}));
-  EXPECT_TRUE(j.contains("suction"));
+  EXPECT_EQ(j["suction_cups"].size(), 2u);
   EXPECT_TRUE(j.contains("loads"));
 }
 

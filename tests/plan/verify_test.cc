@@ -135,12 +135,13 @@ VerifyReport VerifySuctionEdited(const std::function<void(json&)>& edit) {
     params.flange_radius = 6;
     params.flange_thickness = 4;
     const contact::SuctionCup cup = contact::ResolveSuctionCup(params, 50, 1e-3, 0.01);
-    j["suction"] = {{"cup_radius", cup.cup_radius},         {"cup_height", cup.cup_height},
+    j["suction_cups"] = json::array();
+    j["suction_cups"].push_back(json{{"cup_radius", cup.cup_radius},         {"cup_height", cup.cup_height},
                     {"compliance", cup.compliance},         {"stem_radius", cup.stem_radius},
                     {"stem_length", cup.stem_length},       {"flange_radius", cup.flange_radius},
                     {"flange_thickness", cup.flange_thickness}, {"standoff", cup.standoff},
                     {"rated_force", cup.vacuum_force},      {"mu", cup.mu},
-                    {"safety_factor", cup.safety_factor}};
+                    {"safety_factor", cup.safety_factor}});
     j["loads"] = {{"density", 1000}, {"acceleration", 4.9}, {"metres_per_unit", 1e-3}};
     const Eigen::Isometry3d X_PC = contact::SuctionFrame({0, 0, 5}, {0, 0, 1});
     json pose = json::array();
@@ -193,7 +194,7 @@ TEST(VerifyTest, ASuctionCupMustSealHoldAndClear) {
       << Describe(low);
   // A suction contact in a plan that has no cup.
   const VerifyReport no_cup = VerifySuctionEdited([](json& j) {
-    j.erase("suction");
+    j.erase("suction_cups");
     j.erase("loads");
   });
   EXPECT_TRUE(Mentions(no_cup, "cannot be checked", 1)) << Describe(no_cup);

@@ -49,10 +49,17 @@ function rotate(q, v) {
 // Column `c` and the translation of a 4x4 row-major pose.
 const column = (pose, c) => [pose[0][c], pose[1][c], pose[2][c]];
 
+// The plan's suction cup for a contact: suction_cups[contact.cup].
+function cupOf(plan, contact) {
+  return Array.isArray(plan.suction_cups) ? plan.suction_cups[contact.cup || 0] : undefined;
+}
+
 // What the viewer must draw for a step's contact: 'gripper', 'suction' or null (markers only).
 function expectedTool(plan, contact) {
   if (contact && contact.kind === 'grasp' && plan.gripper && contact.gripper_pose) return 'gripper';
-  if (contact && contact.kind === 'suction' && plan.suction && contact.cup_pose) return 'suction';
+  if (contact && contact.kind === 'suction' && cupOf(plan, contact) && contact.cup_pose) {
+    return 'suction';
+  }
   return null;
 }
 
@@ -165,7 +172,7 @@ function toolProblems(plan, k, state) {
     const span = Math.max(g.max_opening / 2, -inner[0], inner[1]) + g.finger_thickness;
     if (!close(palm.size[0], 2 * span)) problems.push(`the palm is ${palm.size[0]} wide, not ${2 * span}`);
   } else {
-    const cup = plan.suction;
+    const cup = cupOf(plan, c);
     const n = c.normal;
     const L = cup.stem_length + cup.cup_height + norm(c.point);
     const tol = 1e-6 * L;
@@ -315,11 +322,12 @@ function mixedPlan(data) {
                      pad_height: 0.05 * D, finger_thickness: 0.015 * D, finger_length: 0.25 * D,
                      palm_thickness: 0.04 * D, standoff: 1e-3 * D };
   }
-  if (!plan.suction) {
-    plan.suction = { cup_radius: 0.03 * D, cup_height: 0.02 * D, compliance: 0.003 * D,
+  if (!Array.isArray(plan.suction_cups)) plan.suction_cups = [];
+  if (!plan.suction_cups.length) {
+    plan.suction_cups.push({ cup_radius: 0.03 * D, cup_height: 0.02 * D, compliance: 0.003 * D,
                      stem_radius: 0.006 * D, stem_length: 0.2 * D, flange_radius: 0.03 * D,
                      flange_thickness: 0.02 * D, standoff: 1e-3 * D, rated_force: 50, mu: 0.5,
-                     safety_factor: 2 };
+                     safety_factor: 2 });
   }
   const last = plan.steps[plan.steps.length - 1];
   const b = partBox(out, last.part);
@@ -467,7 +475,7 @@ function readPlanData(dir) {
 
         const old = JSON.parse(JSON.stringify(mixed));
         delete old.plan.gripper;
-        delete old.plan.suction;
+        delete old.plan.suction_cups;
         delete old.plan.tools;
         writePage(path.join(tmp, 'old'), old);
         const oldPage = await openPage(browser, path.join(tmp, 'old'), errors, small);

@@ -23,6 +23,7 @@ inline nlohmann::json ContactToJson(const contact::ContactResult& c) {
     j["normal"] = io::internal::ToJson(c.normals_P[0]);
     j["quality"] = c.quality;
     j["utilisation"] = c.utilisation;
+    j["cup"] = c.cup;
     j["cup_pose"] = io::internal::PoseToJson(c.X_PC);
   } else if (c.status == contact::ContactStatus::kPush) {
     j["point"] = io::internal::ToJson(c.points_P[0]);

@@ -38,10 +38,10 @@ inline void AddContactOptions(CLI::App* cmd, ContactArgs* args, const std::strin
       help("gripper description (JSON; fields and defaults in docs/formats.md)"));
   CLI::Option* tools = cmd->add_option(
       "--tools", args->tools_path,
-      help("the cell's tools (JSON, assemble-tools/1: a gripper and/or a suction cup, docs/"
-           "formats.md; default: both, sized to the assembly)"));
+      help("the cell's tools (JSON, assemble-tools/1: a gripper and/or suction cups, docs/"
+           "formats.md; default: a gripper and two cups, sized to the assembly)"));
   CLI::Option* no_suction = cmd->add_flag(
-      "--no-suction", args->no_suction, help("the cell has no suction cup, only the gripper"));
+      "--no-suction", args->no_suction, help("the cell has no suction cups, only the gripper"));
   tools->excludes(args->gripper_option);
   tools->excludes(no_suction);
 }
@@ -53,7 +53,7 @@ inline contact::ContactOptions ToContactOptions(const ContactArgs& args, std::ui
   options.seed = seed;
   if (!args.tools_path.empty()) options = contact::LoadToolsFile(args.tools_path, options);
   if (!args.gripper_path.empty()) options.gripper = contact::LoadGripperFile(args.gripper_path);
-  if (args.no_suction) options.suction.reset();
+  if (args.no_suction) options.suction.clear();
   if (args.mu_option != nullptr && args.mu_option->count() > 0) options.gripper.mu = args.mu;
   return options;
 }

@@ -192,6 +192,7 @@ bool Memoised(std::atomic<std::uint8_t>& slot, const std::function<bool()>& comp
 // The suction cup's solids in the cup frame (Solid::X_PS holds X_CS) and its resolved values.
 struct CupTool {
   const SuctionCup* cup = nullptr;
+  std::size_t index = 0;  // into the planner's cups
   std::vector<Solid> solids_C;
 };
 
@@ -244,12 +245,12 @@ ContactResult SolveSuction(const ContactQuery& query, const PartContactModel& mo
       [&](std::size_t end) { return std::min(end, order.size()); },
       [&](std::size_t c) {
         const std::size_t s = order[c];
-        if (!model.SealsAt(s)) return Verdict::kNoSeal;
+        if (!model.SealsAt(tool.index, s)) return Verdict::kNoSeal;
         const Eigen::Isometry3d X_PC = model.CupFrame(s);
         std::vector<Solid> solids = tool.solids_C;
         for (Solid& solid : solids) solid.X_PS = X_PC * solid.X_PS;
         return CheckTool(solids, motion, [&] {
-          return model.CupHitsPart(s, [&] { return HitsPart(solids, *query.part); });
+          return model.CupHitsPart(tool.index, s, [&] { return HitsPart(solids, *query.part); });
         });
       },
       [](std::size_t) { return true; }, 1, &verdicts);
@@ -276,6 +277,7 @@ ContactResult SolveSuction(const ContactQuery& query, const PartContactModel& mo
   const std::size_t s = order[found.front()];
   const Eigen::Isometry3d& X_WP0 = query.motion_W.front();
   result.status = ContactStatus::kSuction;
+  result.cup = tool.index;
   result.points_P = {samples.points[s]};
   result.normals_P = {samples.normals[s]};
   result.points_W = {X_WP0 * samples.points[s]};
@@ -355,9 +357,9 @@ std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d
 }
 
 PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gripper& gripper,
-                                   const std::optional<SuctionCup>& cup,
+                                   const std::vector<SuctionCup>& cups,
                                    const ContactOptions& options)
-    : part_(part), approaches_(gripper.approach_directions), cup_(cup) {
+    : part_(part), approaches_(gripper.approach_directions), cups_(cups) {
   const Stopwatch clock;
   const geometry::TriangleMesh& mesh = part.part().mesh;
   const geometry::MassProperties& mass = part.mass_properties();
@@ -376,10 +378,10 @@ PartContactModel::PartContactModel(const geometry::PartGeometry& part, const Gri
     candidates_ =
         FindAntipodalCandidates(mesh, samples_, gripper, 0.5 * spacing, &candidate_stats_);
   }
-  if (cup_) {
-    seal_points_ = SealTestPoints(*cup_);
-    seal_memo_ = std::vector<std::atomic<std::uint8_t>>(samples_.size());
-    cup_memo_ = std::vector<std::atomic<std::uint8_t>>(samples_.size());
+  for (const SuctionCup& cup : cups_) {
+    seal_points_.push_back(SealTestPoints(cup));
+    seal_memo_.emplace_back(samples_.size());
+    cup_memo_.emplace_back(samples_.size());
   }
   upper_.resize(candidates_.size());
   tbb::parallel_for(std::size_t{0}, candidates_.size(), [&](std::size_t k) {
@@ -479,10 +481,10 @@ bool PartContactModel::PusherHitsPart(std::size_t sample,
   return Memoised(pusher_memo_[sample], compute);
 }
 
-bool PartContactModel::CupHitsPart(std::size_t sample,
+bool PartContactModel::CupHitsPart(std::size_t cup, std::size_t sample,
                                    const std::function<bool()>& compute) const {
-  ASSEMBLE_DEMAND(cup_ && sample < samples_.size());
-  return Memoised(cup_memo_[sample], compute);
+  ASSEMBLE_DEMAND(cup < cups_.size() && sample < samples_.size());
+  return Memoised(cup_memo_[cup][sample], compute);
 }
 
 Eigen::Isometry3d PartContactModel::CupFrame(std::size_t sample) const {
@@ -490,17 +492,17 @@ Eigen::Isometry3d PartContactModel::CupFrame(std::size_t sample) const {
   return SuctionFrame(samples_.points[sample], samples_.normals[sample]);
 }
 
-bool PartContactModel::SealsAt(std::size_t sample) const {
-  if (!cup_) return false;
-  ASSEMBLE_DEMAND(sample < samples_.size());
+bool PartContactModel::SealsAt(std::size_t cup, std::size_t sample) const {
+  ASSEMBLE_DEMAND(cup < cups_.size() && sample < samples_.size());
   // The field first (a lookup is ~100 times cheaper than an exact distance), with a voxel of
   // slack for its interpolation error, then the exact test on the mesh.
-  return !Memoised(seal_memo_[sample], [&] {
+  return !Memoised(seal_memo_[cup][sample], [&] {
     const geometry::SignedDistanceField& field = part_.sdf();
     const geometry::SignedDistanceField::Query sdf(field);
     const Eigen::Isometry3d X_PC = CupFrame(sample);
-    if (!Seals(sdf, X_PC, seal_points_, cup_->compliance + field.voxel_size())) return true;
-    return !SealsOnMesh(part_.collision_mesh(), X_PC, seal_points_, cup_->compliance);
+    const double compliance = cups_[cup].compliance;
+    if (!Seals(sdf, X_PC, seal_points_[cup], compliance + field.voxel_size())) return true;
+    return !SealsOnMesh(part_.collision_mesh(), X_PC, seal_points_[cup], compliance);
   });
 }
 
@@ -524,11 +526,14 @@ struct ContactPlanner::Shapes {
   Eigen::Vector3d finger_size, palm_size;
   geometry::TriangleMesh finger, palm, pusher;
   geometry::CollisionMesh finger_mesh, palm_mesh, pusher_mesh;
-  // The suction cup's body, stem and flange (cylinders in their own frames) and where they sit
-  // in the cup frame; empty without a cup.
-  std::vector<geometry::TriangleMesh> cup;
-  std::vector<std::unique_ptr<geometry::CollisionMesh>> cup_meshes;
-  std::vector<Eigen::Isometry3d> X_CS;
+  // Per suction cup: its body, stem and flange (cylinders in their own frames) and where they
+  // sit in the cup frame.
+  struct Cup {
+    std::vector<geometry::TriangleMesh> shapes;
+    std::vector<std::unique_ptr<geometry::CollisionMesh>> meshes;
+    std::vector<Eigen::Isometry3d> X_CS;
+  };
+  std::vector<Cup> cups;
 };
 
 ContactPlanner::ContactPlanner(const ContactOptions& options, double reference_length)
@@ -538,16 +543,19 @@ ContactPlanner::ContactPlanner(const ContactOptions& options, double reference_l
                            ? options.metres_per_unit
                            : MetresPerUnit(geometry::Units::kUnknown, reference_length)),
       shapes_(std::make_unique<Shapes>(gripper_)) {
-  if (!options.use_gripper && !options.suction) {
+  if (!options.use_gripper && options.suction.empty()) {
     throw InputError("the cell has no tool: neither a gripper nor a suction cup");
   }
-  if (options.suction) {
-    suction_ = ResolveSuctionCup(*options.suction, reference_length, metres_per_unit_,
-                                 gripper_.standoff);
-    for (const CupCylinder& c : SuctionSolids(*suction_)) {
-      shapes_->cup.push_back(geometry::MakeCylinder(c.radius, c.length, 24));
-      shapes_->cup_meshes.push_back(std::make_unique<geometry::CollisionMesh>(shapes_->cup.back()));
-      shapes_->X_CS.push_back(c.X_CS);
+  for (const SuctionParams& params : options.suction) {
+    suction_.push_back(
+        ResolveSuctionCup(params, reference_length, metres_per_unit_, gripper_.standoff));
+    Shapes::Cup& cup = shapes_->cups.emplace_back();
+    for (const CupCylinder& c : SuctionSolids(suction_.back())) {
+      cup.shapes.push_back(geometry::MakeCylinder(c.radius, c.length, 24));
+      cup.X_CS.push_back(c.X_CS);
+    }
+    for (const geometry::TriangleMesh& shape : cup.shapes) {
+      cup.meshes.push_back(std::make_unique<geometry::CollisionMesh>(shape));
     }
   }
   ASSEMBLE_THROW_UNLESS(options.density > 0 && std::isfinite(options.density),
@@ -637,7 +645,9 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   motion.up = query.up.normalized();
   double tool_reach = g.finger_length + g.palm_thickness + g.max_opening +
                       2 * g.finger_thickness + std::max(g.pusher_length, g.pad_height);
-  if (suction_) tool_reach = std::max(tool_reach, suction_->reach() + suction_->flange_radius);
+  for (const SuctionCup& cup : suction_) {
+    tool_reach = std::max(tool_reach, cup.reach() + cup.flange_radius);
+  }
   const double reach = model.origin_radius() + tool_reach;
   double step = options_.motion_step_fraction * g.finger_thickness;
   ASSEMBLE_THROW_UNLESS(std::is_sorted(query.jumps.begin(), query.jumps.end()),
@@ -810,20 +820,40 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
                           result.grasps_tried, result.grasps_hit_part, result.grasps_hit_table,
                           result.grasps_hit_start, result.grasps_hit_motion);
   // ---- Suction: surface samples by the cup's utilisation, then the seal and collisions. ----
-  std::string suction_reason = "the cell has no suction cup";
+  // Every cup of the cell; the hold of least utilisation wins (ties: the first cup). The counts
+  // add up over the cups.
+  std::string suction_reason = suction_.empty() ? "the cell has no suction cup" : "";
   report.suction = result;
-  if (suction_) {
-    CupTool tool{&*suction_, {}};
-    for (std::size_t k = 0; k < shapes_->cup.size(); ++k) {
-      tool.solids_C.push_back({&shapes_->cup[k], shapes_->cup_meshes[k].get(), shapes_->X_CS[k]});
+  ContactResult counts = result;
+  for (std::size_t c = 0; c < suction_.size(); ++c) {
+    const Shapes::Cup& shapes = shapes_->cups[c];
+    CupTool tool{&suction_[c], c, {}};
+    for (std::size_t k = 0; k < shapes.shapes.size(); ++k) {
+      tool.solids_C.push_back({&shapes.shapes[k], shapes.meshes[k].get(), shapes.X_CS[k]});
     }
-    report.suction = SolveSuction(query, model, motion, tool, options_, metres_per_unit_, result,
-                                  &suction_reason);
-    result.suction_candidates = report.suction.suction_candidates;
-    result.suction_tried = report.suction.suction_tried;
-    result.suction_no_seal = report.suction.suction_no_seal;
-    result.suction_rejected = report.suction.suction_rejected;
+    std::string reason;
+    const ContactResult held =
+        SolveSuction(query, model, motion, tool, options_, metres_per_unit_, result, &reason);
+    counts.suction_candidates += held.suction_candidates;
+    counts.suction_tried += held.suction_tried;
+    counts.suction_no_seal += held.suction_no_seal;
+    counts.suction_rejected += held.suction_rejected;
+    if (held.status == ContactStatus::kSuction &&
+        (report.suction.status != ContactStatus::kSuction ||
+         held.utilisation < report.suction.utilisation)) {
+      report.suction = held;
+    }
+    if (suction_.size() > 1) reason = fmt::format("cup {} (radius {:.3g}): {}", c, suction_[c].cup_radius, reason);
+    suction_reason += (c == 0 ? "" : "; ") + reason;
   }
+  result.suction_candidates = counts.suction_candidates;
+  result.suction_tried = counts.suction_tried;
+  result.suction_no_seal = counts.suction_no_seal;
+  result.suction_rejected = counts.suction_rejected;
+  report.suction.suction_candidates = counts.suction_candidates;
+  report.suction.suction_tried = counts.suction_tried;
+  report.suction.suction_no_seal = counts.suction_no_seal;
+  report.suction.suction_rejected = counts.suction_rejected;
   if (report.suction.status == ContactStatus::kNone) {
     report.suction.reason = "no suction: " + suction_reason;
   }

@@ -28,10 +28,11 @@ namespace assemble::contact {
 
 struct ContactOptions {
   /// The cell's tools: the two-finger gripper (and the pusher, which is one of its fingers) when
-  /// use_gripper, the suction cup when `suction` is set. Default: both.
+  /// use_gripper, and the suction cups of `suction` (a cup changer's: each step uses one).
+  /// Default: the gripper and two cups, of kDefaultSmallCupRadius and kDefaultCupRadius.
   bool use_gripper = true;
   GripperParams gripper;
-  std::optional<SuctionParams> suction = SuctionParams{};
+  std::vector<SuctionParams> suction = DefaultSuctionCups();
   /// Density of the parts (kg/m³) for their weight on a suction cup: 1000 (plastics, hardwood)
   /// unless the user gives theirs (steel is 7850, aluminium 2700, softwood 500).
   double density = 1000;
@@ -103,8 +104,10 @@ struct ContactResult {
   Eigen::Isometry3d X_WG = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_PG = Eigen::Isometry3d::Identity();
   double width = 0;
-  /// Suction: the cup frame C in the part frame (SuctionFrame: origin at the contact, z into the
-  /// part) and the largest utilisation of the cup along the motion (SuctionUtilisation, ≤ 1).
+  /// Suction: which of the planner's cups (index into suction()), the cup frame C in the part
+  /// frame (SuctionFrame: origin at the contact, z into the part) and the largest utilisation of
+  /// the cup along the motion (SuctionUtilisation, ≤ 1).
+  std::size_t cup = 0;
   Eigen::Isometry3d X_PC = Eigen::Isometry3d::Identity();
   double utilisation = 0;
   /// Push: the force on the part (RequiredWrench's scale: about the part's mass for a
@@ -167,7 +170,7 @@ std::vector<Eigen::Isometry3d> DensifyMotion(const std::vector<Eigen::Isometry3d
 class PartContactModel {
  public:
   PartContactModel(const geometry::PartGeometry& part, const Gripper& gripper,
-                   const std::optional<SuctionCup>& cup, const ContactOptions& options);
+                   const std::vector<SuctionCup>& cups, const ContactOptions& options);
 
   const geometry::PartGeometry& part() const { return part_; }
   const geometry::SurfaceSamples& samples() const { return samples_; }
@@ -202,11 +205,12 @@ class PartContactModel {
                        const std::function<bool()>& compute) const;
   /// The same for the pusher at `sample`.
   bool PusherHitsPart(std::size_t sample, const std::function<bool()>& compute) const;
-  /// The same for the suction cup at `sample`.
-  bool CupHitsPart(std::size_t sample, const std::function<bool()>& compute) const;
-  /// Whether the suction cup seals at `sample` (Seals on the part's signed distance field):
-  /// computed on the first call, remembered. False without a cup.
-  bool SealsAt(std::size_t sample) const;
+  /// The same for suction cup `cup` at `sample`.
+  bool CupHitsPart(std::size_t cup, std::size_t sample,
+                   const std::function<bool()>& compute) const;
+  /// Whether suction cup `cup` seals at `sample` (Seals on the part's signed distance field,
+  /// then SealsOnMesh): computed on the first call, remembered.
+  bool SealsAt(std::size_t cup, std::size_t sample) const;
   /// The cup frame at `sample` (SuctionFrame of its point and normal).
   Eigen::Isometry3d CupFrame(std::size_t sample) const;
 
@@ -237,17 +241,19 @@ class PartContactModel {
   // 0 unknown, 1 clear, 2 overlaps.
   mutable std::vector<std::atomic<std::uint8_t>> gripper_memo_;
   mutable std::vector<std::atomic<std::uint8_t>> pusher_memo_;
-  std::optional<SuctionCup> cup_;
-  std::vector<Eigen::Vector2d> seal_points_;
-  mutable std::vector<std::atomic<std::uint8_t>> seal_memo_;  // 0 unknown, 1 seals, 2 leaks
-  mutable std::vector<std::atomic<std::uint8_t>> cup_memo_;
+  std::vector<SuctionCup> cups_;
+  std::vector<std::vector<Eigen::Vector2d>> seal_points_;  // per cup
+  // Per cup, per sample: 0 unknown, 1 seals (clear), 2 leaks (overlaps).
+  mutable std::vector<std::vector<std::atomic<std::uint8_t>>> seal_memo_;
+  mutable std::vector<std::vector<std::atomic<std::uint8_t>>> cup_memo_;
 };
 
 /// Finds the best feasible contact for a part's motion (none, at once, when the motion takes the
 /// part itself more than 5 standoffs below the table): the antipodal grasp of highest ε whose
 /// gripper (GripperBoxes) overlaps neither the part itself, nor the table, nor any static part at
 /// any pose along the densified motion; else the suction hold of least utilisation (then sample
-/// index) whose cup seals and holds the part's weight at every pose and whose solids
+/// index; over every cup of the cell, the least utilisation, then the first cup) whose cup seals
+/// and holds the part's weight at every pose and whose solids
 /// (SuctionSolids) clear the part, the table and the static parts along the motion; else the push
 /// point of least residual (then least force, then sample index) within max_push_residual whose
 /// pusher (PusherShape at PusherPose) is collision-free along the motion. Without the gripper
@@ -262,8 +268,8 @@ class ContactPlanner {
   ~ContactPlanner();
 
   const Gripper& gripper() const { return gripper_; }
-  /// The suction cup, when the cell has one.
-  const std::optional<SuctionCup>& suction() const { return suction_; }
+  /// The cell's suction cups (none: no suction).
+  const std::vector<SuctionCup>& suction() const { return suction_; }
   const ContactOptions& options() const { return options_; }
   /// Metres per length unit used for weights (options.metres_per_unit, or its guess).
   double metres_per_unit() const { return metres_per_unit_; }
@@ -287,7 +293,7 @@ class ContactPlanner {
   struct Shapes;
   ContactOptions options_;
   Gripper gripper_;
-  std::optional<SuctionCup> suction_;
+  std::vector<SuctionCup> suction_;
   double metres_per_unit_ = 1;
   std::unique_ptr<Shapes> shapes_;  // collision meshes of the finger, palm and pusher solids
   mutable std::mutex mutex_;

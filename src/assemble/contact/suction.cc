@@ -33,7 +33,7 @@ SuctionCup ResolveSuctionCup(const SuctionParams& params, double reference_lengt
                         "metres per unit must be positive, got {}", metres_per_unit);
   const double d = reference_length;
   SuctionCup c;
-  c.cup_radius = params.cup_radius.value_or(kDefaultCupRadius * d);
+  c.cup_radius = params.cup_radius.value_or(params.relative_radius.value_or(kDefaultCupRadius) * d);
   c.cup_height = params.cup_height.value_or(kDefaultCupHeight * d);
   c.compliance = params.compliance.value_or(kDefaultCupCompliance * c.cup_radius);
   c.stem_radius = params.stem_radius.value_or(kDefaultStemRadius * d);
@@ -75,6 +75,13 @@ SuctionCup ResolveSuctionCup(const SuctionParams& params, double reference_lengt
         fmt::format("suction cup: safety_factor must be a number >= 1, got {}", c.safety_factor));
   }
   return c;
+}
+
+std::vector<SuctionParams> DefaultSuctionCups() {
+  SuctionParams large, small;
+  large.relative_radius = kDefaultCupRadius;
+  small.relative_radius = kDefaultSmallCupRadius;
+  return {large, small};
 }
 
 double MetresPerUnit(geometry::Units units, double diagonal) {

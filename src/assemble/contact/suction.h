@@ -24,8 +24,8 @@
 namespace assemble::contact {
 
 /// Default suction-cup lengths as fractions of the reference length (the assembly diagonal D),
-/// like the gripper's: a bellows cup of 3 % of D radius on a stem.
-inline constexpr double kDefaultCupRadius = 0.03;      ///< lip radius r
+/// like the gripper's: a bellows cup of 5 % of D radius on a stem.
+inline constexpr double kDefaultCupRadius = 0.05;      ///< lip radius r
 inline constexpr double kDefaultCupHeight = 0.02;      ///< cup body, lip to stem
 inline constexpr double kDefaultStemRadius = 0.006;    ///< stem (vacuum line and arm)
 inline constexpr double kDefaultStemLength = 0.2;      ///< cup to flange
@@ -33,11 +33,16 @@ inline constexpr double kDefaultFlangeRadius = 0.03;   ///< wrist flange at the 
 inline constexpr double kDefaultFlangeThickness = 0.02;
 /// Default compliance: the lip follows the surface this far out of its plane, as a fraction of r.
 inline constexpr double kDefaultCupCompliance = 0.1;
+/// The default cell's second, smaller cup (fraction of D), for parts too small for the first.
+inline constexpr double kDefaultSmallCupRadius = 0.02;
 
 /// What the user may set about the suction cup. Lengths in the assembly's units (unset ones are
 /// the k* fractions above times the reference length); forces in newtons, pressure in pascals.
 struct SuctionParams {
   std::optional<double> cup_radius;
+  /// With cup_radius unset: the radius as a fraction of the reference length (default
+  /// kDefaultCupRadius).
+  std::optional<double> relative_radius;
   std::optional<double> cup_height;
   /// How far out of the lip's plane the surface under the lip may lie and still seal (the
   /// bellows' give); default kDefaultCupCompliance × cup_radius.
@@ -52,6 +57,10 @@ struct SuctionParams {
   double safety_factor = 2;            ///< loads are multiplied by this (≥ 1)
   bool operator==(const SuctionParams&) const = default;
 };
+
+/// The default cell's cups: one of kDefaultCupRadius and one of kDefaultSmallCupRadius (as
+/// fractions of the reference length: `cup_radius` unset and `relative_radius` set).
+std::vector<SuctionParams> DefaultSuctionCups();
 
 /// A suction cup with every value resolved: lengths in assembly units, F_v in newtons.
 /// Geometry (SuctionSolids), in the cup frame C: origin at the contact, z the approach (into the

@@ -82,7 +82,7 @@ ContactOptions ParseToolsJson(const std::string& text, const std::string& source
   if (!j.is_object()) throw InputError(fmt::format("{}: expected a JSON object", source));
   ContactOptions options = base;
   options.use_gripper = false;
-  options.suction.reset();
+  options.suction.clear();
   bool tools_seen = false;
   for (const auto& [key, value] : j.items()) {
     const std::string field = fmt::format("{}: field '{}'", source, key);
@@ -131,11 +131,7 @@ ContactOptions ParseToolsJson(const std::string& text, const std::string& source
           options.gripper = ParseGripperJson(fields.dump(), where, base.gripper);
           options.use_gripper = true;
         } else if (kind == "suction") {
-          if (options.suction) {
-            throw InputError(
-                fmt::format("{}: a second suction cup (a cell has at most one)", where));
-          }
-          options.suction = ParseSuction(tool, where);
+          options.suction.push_back(ParseSuction(tool, where));
         } else {
           throw InputError(fmt::format("{}: unknown tool kind \"{}\" (known: gripper, suction)",
                                        where, kind));
@@ -145,7 +141,7 @@ ContactOptions ParseToolsJson(const std::string& text, const std::string& source
       throw InputError(fmt::format("{}: unknown field '{}'", source, key));
     }
   }
-  if (!tools_seen || (!options.use_gripper && !options.suction)) {
+  if (!tools_seen || (!options.use_gripper && options.suction.empty())) {
     throw InputError(fmt::format("{}: the cell has no tools (give \"tools\": [...] with a "
                                  "\"gripper\" or a \"suction\" cup)",
                                  source));

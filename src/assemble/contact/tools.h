@@ -14,7 +14,8 @@ namespace assemble::contact {
 ///                {"kind": "suction", "cup_radius": 0.015, ...}],
 ///      "density": 2700, "acceleration": 4.9, "tool_change_cost": 0.5}
 ///
-/// At most one tool of each kind and at least one tool. A gripper names its `max_opening` and a
+/// At least one tool: at most one gripper, any number of suction cups (a cup changer's; each step
+/// uses one). A gripper names its `max_opening` and a
 /// suction cup its `cup_radius` (the size a real tool has); their other fields are optional (the
 /// gripper's as in ParseGripperJson, the cup's as SuctionParams's members). The result is `base`
 /// with use_gripper, gripper, suction and the cell's fields replaced: a kind not listed is not in

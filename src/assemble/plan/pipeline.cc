@@ -33,9 +33,10 @@ PlanContact ToPlanContact(const contact::ContactResult& c, const contact::Contac
       break;
     case contact::ContactStatus::kSuction:
       pc.kind = PlanContact::Kind::kSuction;
-      pc.mu = contacts.suction()->mu;
+      pc.mu = contacts.suction().at(c.cup).mu;
       pc.quality = c.quality;
       pc.utilisation = c.utilisation;
+      pc.cup = c.cup;
       pc.X_PC = c.X_PC;
       break;
     case contact::ContactStatus::kPush:
@@ -51,14 +52,14 @@ PlanContact ToPlanContact(const contact::ContactResult& c, const contact::Contac
   return pc;
 }
 
-// The tool a contact uses: 0 the gripper (grasps and pushes), 1 the suction cup, -1 none.
-int ToolOf(contact::ContactStatus status) {
-  switch (status) {
+// The tool a contact uses: 0 the gripper (grasps and pushes), 1 + k suction cup k, -1 none.
+int ToolOf(const contact::ContactResult& contact) {
+  switch (contact.status) {
     case contact::ContactStatus::kGrasp:
     case contact::ContactStatus::kPush:
       return 0;
     case contact::ContactStatus::kSuction:
-      return 1;
+      return 1 + static_cast<int>(contact.cup);
     case contact::ContactStatus::kNone:
       break;
   }
@@ -92,9 +93,9 @@ void ChooseTools(const geometry::Assembly& assembly, const contact::ContactPlann
     for (const contact::ContactResult* c : {choices.grasps.empty() ? nullptr : &choices.grasps[0],
                                             &choices.suction}) {
       if (c == nullptr || c->status == contact::ContactStatus::kNone) continue;
-      options[k].push_back({ToolOf(c->status), c, 1 - contact::HoldScore(*c, best_epsilon)});
+      options[k].push_back({ToolOf(*c), c, 1 - contact::HoldScore(*c, best_epsilon)});
     }
-    if (options[k].empty()) options[k].push_back({ToolOf(choices.best.status), &choices.best, 1});
+    if (options[k].empty()) options[k].push_back({ToolOf(choices.best), &choices.best, 1});
   }
   // cost[k][i]: the least cost of steps 0..k with step k on option i; from[k][i] its predecessor.
   std::vector<std::vector<double>> cost(n);
@@ -313,9 +314,9 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       motion_options.tool_reach = std::hypot(g.finger_length + g.palm_thickness,
                                              g.max_opening + 2 * g.finger_thickness, g.pad_width);
     }
-    if (const auto& cup = contacts.suction()) {
+    for (const contact::SuctionCup& cup : contacts.suction()) {
       motion_options.tool_reach =
-          std::max(motion_options.tool_reach, std::hypot(cup->reach(), cup->flange_radius));
+          std::max(motion_options.tool_reach, std::hypot(cup.reach(), cup.flange_radius));
     }
   }
   const motion::MotionPlan motions = motion::PlanMotions(assembly, sequence.order,
@@ -451,7 +452,7 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       tools[k].push_back(std::move(tool));
     }
     if (holds.suction.status == contact::ContactStatus::kSuction) {
-      const contact::SuctionCup& cup = *contacts.suction();
+      const contact::SuctionCup& cup = contacts.suction().at(holds.suction.cup);
       motion::AttachedTool tool;
       tool.mesh_P = contact::SuctionMesh(holds.suction.X_PC, cup);
       tool.thinnest = 2 * std::min({cup.stem_radius, 0.5 * cup.cup_height,

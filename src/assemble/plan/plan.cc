@@ -79,6 +79,7 @@ json ContactJson(const PlanContact& c) {
     j["normal"] = internal::ToJson(c.normals_P[0]);
     j["quality"] = c.quality;
     j["utilisation"] = c.utilisation;
+    j["cup"] = c.cup;
     j["cup_pose"] = internal::PoseToJson(c.X_PC);
   } else if (c.kind == PlanContact::Kind::kPush && !c.points_P.empty() && !c.normals_P.empty()) {
     j["point"] = internal::ToJson(c.points_P[0]);
@@ -163,15 +164,16 @@ std::string PlanToJson(const Plan& plan) {
     j["steps"].push_back(std::move(s));
   }
   if (plan.gripper) j["gripper"] = GripperJson(*plan.gripper);
-  if (plan.suction) {
-    j["suction"] = SuctionJson(*plan.suction);
+  if (!plan.suction.empty()) {
+    j["suction_cups"] = json::array();
+    for (const contact::SuctionCup& cup : plan.suction) j["suction_cups"].push_back(SuctionJson(cup));
     j["loads"] = {{"density", plan.density},
                   {"acceleration", plan.acceleration},
                   {"metres_per_unit", plan.metres_per_unit}};
   }
   j["tools"] = json::array();
   if (plan.has_gripper) j["tools"].push_back("gripper");
-  if (plan.suction) j["tools"].push_back("suction");
+  if (!plan.suction.empty()) j["tools"].push_back("suction");
   j["stats"] = {{"seed", plan.seed},
                 {"time_ms",
                  {{"sequence", plan.times.sequence_ms},

@@ -26,6 +26,7 @@ struct PlanContact {
   Eigen::Vector3d force_P = Eigen::Vector3d::Zero();  ///< push only: force applied at the point
   double quality = 0;   ///< grasp: Ferrari–Canny ε; suction: 1 − utilisation; push: 0
   double utilisation = 0;  ///< suction only: the cup's largest utilisation along the path (≤ 1)
+  std::size_t cup = 0;     ///< suction only: which of the plan's suction cups
   /// Suction only: the cup frame C in the part frame (origin at the point, z into the part).
   Eigen::Isometry3d X_PC = Eigen::Isometry3d::Identity();
   double residual = 0;  ///< push only: relative wrench residual
@@ -70,9 +71,9 @@ struct Plan {
   /// The gripper the contacts were chosen for (written as "gripper", so that a checker can
   /// rebuild the fingers).
   std::optional<contact::Gripper> gripper;
-  /// The suction cup, when the cell has one (written as "suction"), and the loads its holds were
-  /// checked for (written as "loads": density kg/m³, acceleration m/s², metres per unit).
-  std::optional<contact::SuctionCup> suction;
+  /// The cell's suction cups (written as "suction_cups"), and the loads their holds were checked
+  /// for (written as "loads": density kg/m³, acceleration m/s², metres per unit).
+  std::vector<contact::SuctionCup> suction;
   double density = 0, acceleration = 0, metres_per_unit = 1;
   /// Whether the cell's gripper was used for contacts (false: a suction-only cell; "gripper" is
   /// then still written, as the pusher's and the motion level's reach come from it).

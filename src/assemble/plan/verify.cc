@@ -229,10 +229,14 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
   }
 
   // ---- the suction cup and the loads it was chosen for ----
-  std::optional<contact::SuctionCup> cup;
+  std::vector<contact::SuctionCup> cups;
   double density = 0, acceleration = 0, metres_per_unit = 1;
-  if (plan.contains("suction")) {
-    cup = CupFromJson(plan["suction"], file + ": suction");
+  if (plan.contains("suction_cups")) {
+    const json& list = plan["suction_cups"];
+    ASSEMBLE_INPUT_UNLESS(list.is_array(), "{}: suction_cups must be an array", file);
+    for (std::size_t c = 0; c < list.size(); ++c) {
+      cups.push_back(CupFromJson(list[c], fmt::format("{}: suction_cups[{}]", file, c)));
+    }
     const json& loads = Field(plan, "loads", file);
     density = NumberField(loads, "density", file + ": loads");
     acceleration = NumberField(loads, "acceleration", file + ": loads");
@@ -399,9 +403,11 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
       const Vector3d normal = io::internal::Vector3FromJson(
           Field(contact, "normal", context + ".contact"), context + ".contact.normal");
       on_surface(point, "the suction cup's centre");
-      if (!cup || !contact.contains("cup_pose")) {
-        violation(s, -1, "a suction hold without the plan's \"suction\" cup and a \"cup_pose\": "
-                         "the cup cannot be checked");
+      const std::size_t cup_index = contact.value("cup", std::size_t{0});
+      const contact::SuctionCup* cup = cup_index < cups.size() ? &cups[cup_index] : nullptr;
+      if (cup == nullptr || !contact.contains("cup_pose")) {
+        violation(s, -1, "a suction hold without its cup among the plan's \"suction_cups\" and a "
+                         "\"cup_pose\": the cup cannot be checked");
       } else {
         const Isometry3d X_PC =
             io::internal::PoseFromJson(contact["cup_pose"], context + ".contact.cup_pose");

@@ -152,7 +152,14 @@
     return valid ? solids : null;
   }
 
-  // The tool that holds a step, or null: {tool: 'gripper' | 'suction', solids}.
+  // The suction cup a contact uses: plan.suction_cups[contact.cup] (plans before the cup
+  // changer had one "suction" object), or undefined.
+  function cupOf(contact, plan) {
+    if (Array.isArray(plan.suction_cups)) return plan.suction_cups[contact.cup || 0];
+    return plan.suction;
+  }
+
+  // The tool that holds a step, or null: {tool: 'gripper' | 'suction', solids, cup}.
   function toolFor(contact, plan) {
     if (!contact) return null;
     if (contact.kind === 'grasp') {
@@ -160,8 +167,9 @@
       return solids ? { tool: 'gripper', solids: solids } : null;
     }
     if (contact.kind === 'suction') {
-      const solids = suctionSolids(contact, plan.suction);
-      return solids ? { tool: 'suction', solids: solids } : null;
+      const cup = cupOf(contact, plan);
+      const solids = suctionSolids(contact, cup);
+      return solids ? { tool: 'suction', solids: solids, cup: cup } : null;
     }
     return null;
   }
@@ -366,7 +374,7 @@
       // Where the tool is drawn, the marker stays smaller than it (inside the cup, between the
       // pads), so that it does not hide the tool.
       let radius = markerRadius;
-      if (tool && tool.tool === 'suction') radius = Math.min(radius, 0.3 * plan.suction.cup_radius);
+      if (tool && tool.tool === 'suction') radius = Math.min(radius, 0.3 * tool.cup.cup_radius);
       if (tool && tool.tool === 'gripper') radius = Math.min(radius, 0.3 * plan.gripper.pad_width);
       const material = new THREE.MeshBasicMaterial({ color: COLORS.contact });
       const sphere = new THREE.SphereBufferGeometry(radius, 16, 12);

@@ -9,10 +9,12 @@
 #include <nlohmann/json.hpp>
 
 #include "assemble/common/error.h"
+#include "assemble/common/log.h"
 #include "assemble/geometry/primitives.h"
 #include "assemble/io/assembly_loader.h"
 #include "assemble/io/mesh_reader.h"
 #include "assemble/plan/pipeline.h"
+#include "assemble/plan/verify.h"
 #include "assemble/plan/viewer.h"
 #include "tests/plan/plan_fixture.h"
 #include "tests/test_util.h"
@@ -160,6 +162,118 @@ TEST(RunPipelineTest, EachStepsToolIsChosenByQualityAndToolChanges) {
   EXPECT_EQ(j["tools"], nlohmann::json::array({"gripper", "suction"}));
   EXPECT_EQ(j["suction_cups"].size(), 2u);
   EXPECT_TRUE(j.contains("loads"));
+}
+
+// A 20 x 20 x 60 mm peg that goes 55 mm deep into a pocket, given lying on its side, for a cell
+// with one suction cup. Lying, the cup holds it only by a side (an end is too close to the table
+// for the flange), and a side is inside the pocket at the insertion; only the top end carries it
+// in. So the plan turns it upright at its spot with the cup on a side, releases it, and picks it
+// up again by its top end.
+class RegraspTest : public ::testing::Test {
+ protected:
+  static geometry::TriangleMesh Slab(const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
+    return geometry::MakeBox(max - min).Transformed(
+        Eigen::Isometry3d(Eigen::Translation3d(0.5 * (min + max))));
+  }
+  static geometry::Assembly MakePegInPocket() {
+    std::vector<geometry::Part> parts(2);
+    parts[0].id = "base";
+    parts[0].mesh = Slab({-50, -50, 0}, {50, 50, 5});
+    parts[0].mesh.Append(Slab({-50, -50, 5}, {-10.5, 50, 60}));
+    parts[0].mesh.Append(Slab({10.5, -50, 5}, {50, 50, 60}));
+    parts[0].mesh.Append(Slab({-10.5, -50, 5}, {10.5, -10.5, 60}));
+    parts[0].mesh.Append(Slab({-10.5, 10.5, 5}, {10.5, 50, 60}));
+    parts[1].id = "peg";
+    parts[1].mesh = Slab({-10, -10, 5}, {10, 10, 65});
+    // Lying along y, beside the base.
+    Eigen::Isometry3d lying(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()));
+    lying.translation() = Eigen::Vector3d(200, 35, 10) - lying.linear() * Eigen::Vector3d(0, 0, 35);
+    parts[1].X_WP_rest = lying;
+    return geometry::Assembly("peg", std::move(parts), geometry::Units::kMillimeter, {0, 0, 1});
+  }
+  static PipelineOptions CupOnly() {
+    PipelineOptions options;
+    options.contact.use_gripper = false;
+    options.contact.density = 200;  // the base weighs 0.12 kg, the peg 5 g
+    contact::SuctionParams cup;
+    cup.cup_radius = 6;
+    cup.cup_height = 5;
+    cup.stem_radius = 3;
+    cup.stem_length = 60;
+    cup.flange_radius = 16;  // wider than the peg: no hold on an end while it lies
+    cup.flange_thickness = 8;
+    cup.rated_force = 60;  // the base is held off its centre (the pocket)
+    options.contact.suction = {cup};
+    return options;
+  }
+  class BaseThenPeg : public Sequencer {
+   public:
+    SequenceResult Sequence(const geometry::Assembly& a) override {
+      SequenceResult out;
+      out.solved = true;
+      out.order = {0, 1};
+      out.removal_paths = {{}, {a.part(1).X_WP, testing::At(0, 0, 80)}};
+      return out;
+    }
+  };
+};
+
+TEST_F(RegraspTest, APegGivenLyingIsTurnedUprightAndPickedUpAgain) {
+  const geometry::Assembly assembly = MakePegInPocket();
+  BaseThenPeg sequencer;
+  const PipelineResult result = RunPipeline(assembly, sequencer, CupOnly());
+  ASSERT_EQ(result.status, PipelineResult::Status::kComplete) << result.message;
+  const PlanStep& peg = result.plan.steps[1];
+  ASSERT_TRUE(peg.regrasp.has_value());
+  // The turn starts at the given resting pose and ends at the placement, standing on an end (the
+  // peg's long axis, its part-frame z, vertical), where the step's own path begins.
+  EXPECT_TRUE(peg.regrasp->path.front().isApprox(*assembly.part(1).X_WP_rest, 1e-12));
+  EXPECT_TRUE(peg.regrasp->path.back().isApprox(peg.regrasp->X_WP_place, 1e-12));
+  EXPECT_TRUE(peg.path.front().isApprox(peg.regrasp->X_WP_place, 1e-12));
+  EXPECT_NEAR(std::abs(peg.regrasp->X_WP_place.linear()(2, 2)), 1, 1e-9);
+  // Two different holds: a side for the turn, the top end for the insertion.
+  ASSERT_EQ(peg.regrasp->contact.kind, PlanContact::Kind::kSuction);
+  ASSERT_EQ(peg.contact.kind, PlanContact::Kind::kSuction);
+  const Eigen::Vector3d turn_normal = peg.regrasp->contact.normals_P[0];
+  const Eigen::Vector3d insert_normal = peg.contact.normals_P[0];
+  EXPECT_LT(std::abs(turn_normal.z()), 1e-6) << turn_normal.transpose();
+  EXPECT_NEAR(insert_normal.z(), 1, 1e-6) << insert_normal.transpose();
+
+  // The written plan verifies; a regrasp that moves the part between release and re-pick, or
+  // leaves it where it cannot stand, does not.
+  const assemble::testing::TempDir dir;
+  const std::filesystem::path path = WritePlan(result.plan, dir.path());
+  const VerifyReport ok = VerifyPlan(path);
+  std::string violations;
+  for (const Violation& v : ok.violations) violations += v.what + "\n";
+  EXPECT_TRUE(ok.ok()) << violations;
+  nlohmann::json j = nlohmann::json::parse(Slurp(path));
+  ASSERT_TRUE(j["steps"][1].contains("regrasp"));
+  nlohmann::json moved = j;
+  moved["steps"][1]["regrasp"]["placement"][0][3] = moved["steps"][1]["regrasp"]["placement"][0][3].get<double>() + 3;
+  moved["steps"][1]["regrasp"]["path"].back()[0][3] = moved["steps"][1]["regrasp"]["placement"][0][3];
+  std::ofstream(path) << moved.dump(1);
+  const VerifyReport shifted = VerifyPlan(path);
+  bool says = false;
+  for (const Violation& v : shifted.violations) {
+    says |= v.what.find("does not start where the regrasp put the part down") != std::string::npos;
+  }
+  EXPECT_TRUE(says);
+  nlohmann::json tipped = j;
+  // Placed on its edge: a quarter turn about y of the standing placement... simply raised
+  // 5 mm off the table, and tilted 30°, it neither lies on the table nor stands.
+  Eigen::Isometry3d X_bad = result.plan.steps[1].regrasp->X_WP_place;
+  X_bad.linear() = Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitY()).toRotationMatrix() * X_bad.linear();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 4; ++c) tipped["steps"][1]["regrasp"]["placement"][r][c] = X_bad.matrix()(r, c);
+  }
+  std::ofstream(path) << tipped.dump(1);
+  const VerifyReport fallen = VerifyPlan(path);
+  bool off = false;
+  for (const Violation& v : fallen.violations) {
+    off |= v.what.find("regrasp placement") != std::string::npos;
+  }
+  EXPECT_TRUE(off);
 }
 
 TEST(PlanTest, WritesPlanJsonAndMeshesThatReadBack) {

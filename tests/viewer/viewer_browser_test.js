@@ -356,6 +356,11 @@ function mixedPlan(data) {
   for (const contact of [grasp(withOffset), grasp(shifted), wide, suction]) {
     plan.steps.push(Object.assign(JSON.parse(JSON.stringify(last)), { contact }));
   }
+  // The last step is regrasped: put down where it rests, turned, held by the first grasp.
+  const regrasped = plan.steps[plan.steps.length - 1];
+  const resting = plan.assembly.parts.find((p) => p.id === regrasped.part).resting_pose;
+  regrasped.regrasp = { placement: resting, path: [resting, resting],
+                        contact: JSON.parse(JSON.stringify(grasp(withOffset))) };
   plan.tools = ['gripper', 'suction'];
   return out;
 }
@@ -471,6 +476,19 @@ function readPlanData(dir) {
         const k = mixed.plan.steps.findIndex((step) => step.contact.kind === 'suction');
         await mixedPage.evaluate((k) => window.assembleViewer.show(k + 1, 0.5), k);
         await mixedPage.screenshot({ path: path.join(shots, 'browser_suction.png') });
+        // The regrasp step (mixedPlan's last): the ghost at its placement with the hold that
+        // turned it there, and the panel says so; the step's own tool is drawn as before.
+        const r = mixed.plan.steps.length - 1;
+        const regrasp = await mixedPage.evaluate((r) => {
+          window.assembleViewer.show(r + 1, 0.5);
+          const state = window.assembleViewer.state();
+          return { tools: state.tools.length, regrasp_tools: state.regrasp_tools.length,
+                   rest: document.getElementById('rest-label').textContent };
+        }, r);
+        if (!(regrasp.regrasp_tools >= 1) || !(regrasp.tools >= 1) ||
+            !regrasp.rest.includes('regrasped')) {
+          fail(`the regrasp step drew ${JSON.stringify(regrasp)}`);
+        }
         await mixedPage.close();
 
         const old = JSON.parse(JSON.stringify(mixed));

@@ -14,6 +14,8 @@
 #include "assemble/common/timer.h"
 #include "assemble/contact/grasp.h"
 #include "assemble/disassembly/contact_check.h"
+#include "assemble/geometry/collision.h"
+#include "assemble/motion/path_check.h"
 
 namespace assemble::plan {
 
@@ -50,6 +52,25 @@ PlanContact ToPlanContact(const contact::ContactResult& c, const contact::Contac
       break;
   }
   return pc;
+}
+
+// The part turned to rest on another hull face at the same spot: rotation R_WP, the centre of
+// its bounding box over that of the box at X_rest (along the table), its lowest point on the
+// table.
+Eigen::Isometry3d PlaceAtSpot(const geometry::Part& part, const Eigen::Matrix3d& R_WP,
+                              const Eigen::Isometry3d& X_rest, const motion::Table& table) {
+  const auto box_centre = [&](const Eigen::Isometry3d& X) -> Eigen::Vector3d {
+    Eigen::AlignedBox3d box;
+    for (const Eigen::Vector3d& v : part.mesh.vertices) box.extend(X * v);
+    return box.center();  // evaluated here: the box is gone after the return
+  };
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = R_WP;
+  X.translation() = box_centre(X_rest) - box_centre(X);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& v : part.mesh.vertices) lowest = std::min(lowest, table.HeightOf(X * v));
+  X.translation() -= lowest * table.up_W;
+  return X;
 }
 
 // The tool a contact uses: 0 the gripper (grasps and pushes), 1 + k suction cup k, -1 none.
@@ -473,6 +494,90 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     }
     plan_again(held, steps, fmt::format("hold {} attached", c + 1));
   }
+  // Steps still without a contact: a regrasp. The part is picked up where it rests, turned onto
+  // another stable hull face at the same spot (lifted by its own size plus the tool's reach,
+  // turned, lowered), released, and picked up again for its motion planned from there; the first
+  // placement (most stable first, at most kRegraspPlacements) for which some hold carries the
+  // turn and some hold the motion from there is kept.
+  constexpr std::size_t kRegraspPlacements = 4;
+  clock.Restart();
+  for (std::size_t k : without_contact(all_steps)) {
+    const std::size_t part = sequence.order[k];
+    const geometry::PartGeometry& geometry = assembly.geometry(part);
+    const Eigen::Isometry3d X_rest = plan.X_WP_rest[part];
+    const Eigen::Vector3d down_P = X_rest.linear().transpose() * -table.up_W;
+    double radius = 0;
+    const Eigen::Vector3d centre = assembly.part(part).mesh.Bounds().center();
+    for (const Eigen::Vector3d& v : geometry.hull_vertices()) radius = std::max(radius, (v - centre).norm());
+    const motion::Motion& rest_motion = motions.motions[k];
+    std::size_t tried = 0;
+    for (const motion::StablePlacement& placement : motion::StablePlacementsOfHull(
+             geometry.convex_hull(), geometry.mass_properties().center_of_mass, table.up_W)) {
+      if (tried == kRegraspPlacements) break;
+      if (placement.stability() <= 0 || placement.normal_P.dot(down_P) > 1 - 1e-6) continue;
+      ++tried;
+      const Eigen::Isometry3d X_place = PlaceAtSpot(assembly.part(part), placement.R_WP, X_rest, table);
+      // The turn: up, turn, down.
+      const double lift = 2 * radius + motion_options.tool_reach;
+      std::vector<Eigen::Isometry3d> turn = {X_rest, X_rest, X_place, X_place};
+      turn[1].translation() += lift * table.up_W;
+      turn[2].translation() += lift * table.up_W;
+      motion::Motion turn_motion;
+      turn_motion.part = part;
+      turn_motion.status = motion::MotionStatus::kSolved;
+      turn_motion.resting_parts = rest_motion.resting_parts;
+      turn_motion.static_parts = rest_motion.static_parts;
+      turn_motion.path_W = turn;
+      turn_motion.insertion_begin = turn.size() - 1;
+      turn_motion.validity_step = rest_motion.validity_step > 0 ? rest_motion.validity_step
+                                                                : 0.01 * assembly.Diagonal();
+      const motion::PathCheck clear =
+          motion::CheckMotion(assembly, turn_motion, plan.X_WP_rest, motion_options);
+      if (!clear.valid) {
+        log::Debug("step {}: regrasp placement {} at ({}): the turn is not free: {}", k + 1, tried,
+                   fmt::join(X_place.translation(), ", "), clear.message);
+        continue;
+      }
+      contact::ContactQuery query;
+      query.part = &geometry;
+      query.motion_W = turn;
+      query.holds_only = true;
+      for (std::size_t q : rest_motion.resting_parts) {
+        query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), plan.X_WP_rest[q]});
+      }
+      query.table_height = table.height;
+      query.up = table.up_W;
+      const contact::ContactResult first = contacts.Plan(query);
+      if (first.status == contact::ContactStatus::kNone) {
+        log::Debug("step {}: regrasp placement {}: no hold for the turn: {}", k + 1, tried,
+                   first.reason);
+        continue;
+      }
+      std::vector<Eigen::Isometry3d> rest_after = plan.X_WP_rest;
+      rest_after[part] = X_place;
+      motion::MotionOptions from_there = motion_options;
+      from_there.only_steps = {k};
+      const motion::MotionPlan again = motion::PlanMotions(assembly, sequence.order,
+                                                           sequence.removal_paths, rest_after,
+                                                           from_there);
+      if (again.motions[k].status != motion::MotionStatus::kSolved) continue;
+      PlanStep step;
+      StepReport report;
+      solve_step(k, again.motions[k], step, report);
+      if (report.contact_status == contact::ContactStatus::kNone) {
+        log::Debug("step {}: regrasp placement {}: no contact from there: {}", k + 1, tried,
+                   report.contact_reason);
+        continue;
+      }
+      step.regrasp = PlanRegrasp{X_place, turn, ToPlanContact(first, contacts)};
+      report.rrt_ms += result.steps[k].rrt_ms;
+      plan.steps[k] = std::move(step);
+      result.steps[k] = std::move(report);
+      break;
+    }
+  }
+  plan.times.contact_ms += clock.ElapsedMs();
+
   ChooseTools(assembly, contacts, &plan, &result.steps);
   plan.suction = contacts.suction();
   plan.has_gripper = contact_options.use_gripper;

@@ -161,6 +161,13 @@ std::string PlanToJson(const Plan& plan) {
     s["path_length"] = step.path_length;
     s["motion_status"] = step.motion_status;
     s["contact"] = ContactJson(step.contact);
+    if (step.regrasp) {
+      json path = json::array();
+      for (const Eigen::Isometry3d& X : step.regrasp->path) path.push_back(internal::PoseToJson(X));
+      s["regrasp"] = {{"placement", internal::PoseToJson(step.regrasp->X_WP_place)},
+                      {"path", path},
+                      {"contact", ContactJson(step.regrasp->contact)}};
+    }
     j["steps"].push_back(std::move(s));
   }
   if (plan.gripper) j["gripper"] = GripperJson(*plan.gripper);

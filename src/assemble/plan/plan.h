@@ -38,6 +38,15 @@ struct PlanContact {
 };
 const char* ToString(PlanContact::Kind kind);  ///< "none", "grasp", "suction", "push"
 
+/// A regrasp before a step's motion: the part is carried from its resting pose along `path` to
+/// `X_WP_place`, a stable placement on the table at its resting spot, with `contact`, released,
+/// and picked up again there with the step's own contact (the step's path starts at X_WP_place).
+struct PlanRegrasp {
+  Eigen::Isometry3d X_WP_place = Eigen::Isometry3d::Identity();
+  std::vector<Eigen::Isometry3d> path;  ///< X_WP from the resting pose to X_WP_place
+  PlanContact contact;
+};
+
 struct PlanStep {
   std::size_t part = 0;                 ///< index into the assembly
   std::vector<std::size_t> statics;     ///< parts assembled before this step
@@ -46,6 +55,8 @@ struct PlanStep {
   PlanContact contact;
   std::string motion_status = "ok";     ///< "ok" or why the motion could not be planned
   double path_length = 0;               ///< centroid travel (length units)
+  /// When set, the part is regrasped first and `path` starts at regrasp->X_WP_place.
+  std::optional<PlanRegrasp> regrasp;
 };
 
 struct PlanTimes {

@@ -80,6 +80,47 @@ bool InCone(const Vector3d& d, const Vector3d& n, double mu) {
   return d.normalized().dot(-n.normalized()) >= std::cos(std::atan(mu)) - 1e-9;
 }
 
+// Whether a closed mesh at X_WP rests stably on the table: the centre of mass (of the solid,
+// divergence theorem) projects strictly inside the 2-D convex hull of the vertices within
+// `tolerance` of the table, in the table's plane.
+bool StandsOnTable(const geometry::TriangleMesh& mesh, const Isometry3d& X_WP, const Vector3d& up,
+                   double table, double tolerance) {
+  Vector3d a = up.unitOrthogonal(), b = up.cross(a);
+  std::vector<Eigen::Vector2d> support;
+  for (const Vector3d& v : mesh.vertices) {
+    const Vector3d w = X_WP * v;
+    if (up.dot(w) <= table + tolerance) support.emplace_back(a.dot(w), b.dot(w));
+  }
+  const geometry::VolumeMoments moments = geometry::MeshVolumeMoments(mesh);
+  if (!(moments.volume > 0)) return false;
+  const Vector3d com = X_WP * Vector3d(moments.first / moments.volume);
+  const Eigen::Vector2d c(a.dot(com), b.dot(com));
+  // Andrew's monotone chain, then c strictly left of every counter-clockwise edge.
+  std::sort(support.begin(), support.end(), [](const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
+    return p.x() < q.x() || (p.x() == q.x() && p.y() < q.y());
+  });
+  if (support.size() < 3) return false;
+  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
+    return (p - o).x() * (q - o).y() - (p - o).y() * (q - o).x();
+  };
+  std::vector<Eigen::Vector2d> hull(2 * support.size());
+  std::size_t h = 0;
+  for (std::size_t i = 0; i < support.size(); ++i) {
+    while (h >= 2 && cross(hull[h - 2], hull[h - 1], support[i]) <= 0) --h;
+    hull[h++] = support[i];
+  }
+  for (std::size_t i = support.size() - 1, lower = h + 1; i-- > 0;) {
+    while (h >= lower && cross(hull[h - 2], hull[h - 1], support[i]) <= 0) --h;
+    hull[h++] = support[i];
+  }
+  hull.resize(h - 1);
+  if (hull.size() < 3) return false;
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    if (cross(hull[i], hull[(i + 1) % hull.size()], c) <= 0) return false;
+  }
+  return true;
+}
+
 // What holds the part, for messages.
 const char* ToolName(const std::string& kind) {
   return kind == "grasp" ? "gripper" : kind == "suction" ? "suction cup" : "pusher";
@@ -330,193 +371,242 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
       return (a.translation() - b.translation()).norm() <= pose_tolerance &&
              Angle(a, b) <= options.pose_tolerance_angle;
     };
-    if (!part.X_WP_rest) {
+    // A regrasp: the turn from the resting pose to a placement on the table, where the step's
+    // own path must begin (the part does not move between its release and the new pick).
+    std::optional<Isometry3d> start = part.X_WP_rest;
+    std::vector<Isometry3d> turn;
+    json turn_contact;
+    if (step.contains("regrasp")) {
+      const json& regrasp = step["regrasp"];
+      const std::string where = context + ".regrasp";
+      const Isometry3d X_place =
+          io::internal::PoseFromJson(Field(regrasp, "placement", where), where + ".placement");
+      const json& turn_json = Field(regrasp, "path", where);
+      ASSEMBLE_INPUT_UNLESS(turn_json.is_array() && !turn_json.empty(),
+                            "{}.path must be a non-empty array", where);
+      for (std::size_t i = 0; i < turn_json.size(); ++i) {
+        turn.push_back(io::internal::PoseFromJson(turn_json[i], fmt::format("{}.path[{}]", where, i)));
+      }
+      turn_contact = regrasp.value("contact", json::object());
+      if (part.X_WP_rest && !same(turn.front(), *part.X_WP_rest)) {
+        violation(s, 0, "the regrasp does not start at the part's resting pose");
+      }
+      if (!same(turn.back(), X_place)) {
+        violation(s, -1, "the regrasp does not end at its placement");
+      }
+      // The placement stands on the table: its lowest point on the plane, and the centre of mass
+      // over the support polygon (the hull of the vertices on the table, as seen from above).
+      const double lowest = LowestAlong(part.mesh, X_place, up);
+      if (std::abs(lowest - table) > tolerance) {
+        violation(s, -1, fmt::format("the regrasp placement is {:.4g} off the table", lowest - table));
+      }
+      if (!StandsOnTable(part.mesh, X_place, up, table, tolerance)) {
+        violation(s, -1, "the regrasp placement does not stand: its centre of mass is not over "
+                         "the face it rests on");
+      }
+      start = X_place;
+    }
+    if (!start) {
       violation(s, 0, fmt::format("part \"{}\" has no resting pose", id));
-    } else if (!same(path.front(), *part.X_WP_rest)) {
-      violation(s, 0, "the path does not start at the part's resting pose");
+    } else if (!same(path.front(), *start)) {
+      violation(s, 0, step.contains("regrasp")
+                          ? "the path does not start where the regrasp put the part down"
+                          : "the path does not start at the part's resting pose");
     }
     if (!same(path.back(), part.X_WP)) {
       violation(s, static_cast<int>(path.size()) - 1,
                 "the path does not end at the part's assembled pose");
     }
 
-    // Contact.
-    const json contact = step.value("contact", json::object());
-    const std::string kind = contact.value("kind", "none");
-    const double mu = contact.value("mu", 0.2);
-    std::unique_ptr<geometry::CollisionMesh> tool;  // the gripper or pusher, part frame
-    geometry::TriangleMesh tool_mesh;
-    auto on_surface = [&](const Vector3d& point, const char* what) {
-      const double d = geometry::PointToSurfaceDistance(*part.collision, point);
-      if (d > surface_tolerance) {
-        violation(s, -1, fmt::format("{} is {:.4g} from the part's surface (tolerance {:.3g})",
-                                     what, d, surface_tolerance));
+    // The contact and the path, interpolated: the part and its tool against the statics and
+    // the table (the step's own motion, and a regrasp's turn before it).
+    const auto check_path = [&](const std::vector<Isometry3d>& motion_path, const json& contact) {
+      // Contact.
+      const std::string kind = contact.value("kind", "none");
+      const double mu = contact.value("mu", 0.2);
+      std::unique_ptr<geometry::CollisionMesh> tool;  // the gripper or pusher, part frame
+      geometry::TriangleMesh tool_mesh;
+      auto on_surface = [&](const Vector3d& point, const char* what) {
+        const double d = geometry::PointToSurfaceDistance(*part.collision, point);
+        if (d > surface_tolerance) {
+          violation(s, -1, fmt::format("{} is {:.4g} from the part's surface (tolerance {:.3g})",
+                                       what, d, surface_tolerance));
+        }
+      };
+      if (kind == "grasp") {
+        const json& points = Field(contact, "points", context + ".contact");
+        const json& normals = Field(contact, "normals", context + ".contact");
+        ASSEMBLE_INPUT_UNLESS(points.is_array() && points.size() == 2 && normals.is_array() &&
+                                  normals.size() == 2,
+                              "{}.contact: a grasp needs two points and two normals", context);
+        contact::GraspPair pair;
+        for (int c = 0; c < 2; ++c) {
+          pair.points[c] = io::internal::Vector3FromJson(points[c], context + ".contact.points");
+          pair.normals[c] =
+              io::internal::Vector3FromJson(normals[c], context + ".contact.normals").normalized();
+          on_surface(pair.points[c], c == 0 ? "grasp point 0" : "grasp point 1");
+        }
+        pair.width = (pair.points[1] - pair.points[0]).norm();
+        if (!InCone(pair.points[1] - pair.points[0], pair.normals[0], mu) ||
+            !InCone(pair.points[0] - pair.points[1], pair.normals[1], mu)) {
+          violation(s, -1, fmt::format("the grasp's closing line leaves a friction cone (μ = {:g})", mu));
+        }
+        if (gripper && contact.contains("gripper_pose")) {
+          const Isometry3d X_PG =
+              io::internal::PoseFromJson(contact["gripper_pose"], context + ".contact.gripper_pose");
+          tool_mesh = contact::GripperMesh(pair, X_PG, *gripper);
+          tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
+        } else {
+          violation(s, -1, "a grasp without the plan's \"gripper\" and a \"gripper_pose\": the "
+                           "fingers cannot be checked");
+        }
+      } else if (kind == "push") {
+        const Vector3d point = io::internal::Vector3FromJson(Field(contact, "point", context + ".contact"),
+                                                             context + ".contact.point");
+        const Vector3d normal = io::internal::Vector3FromJson(Field(contact, "normal", context + ".contact"),
+                                                              context + ".contact.normal");
+        const Vector3d force = io::internal::Vector3FromJson(Field(contact, "force", context + ".contact"),
+                                                             context + ".contact.force");
+        on_surface(point, "the push point");
+        if (!(force.norm() > 0) || !InCone(force, normal, mu)) {
+          violation(s, -1, fmt::format("the push force is not inside the friction cone (μ = {:g}) "
+                                       "pushing inward", mu));
+        }
+        if (gripper) {
+          tool_mesh = contact::PusherShape(*gripper).Transformed(
+              contact::PusherPose(point, normal.normalized(), *gripper));
+          tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
+        }
+      } else if (kind == "suction") {
+        const Vector3d point = io::internal::Vector3FromJson(
+            Field(contact, "point", context + ".contact"), context + ".contact.point");
+        const Vector3d normal = io::internal::Vector3FromJson(
+            Field(contact, "normal", context + ".contact"), context + ".contact.normal");
+        on_surface(point, "the suction cup's centre");
+        const std::size_t cup_index = contact.value("cup", std::size_t{0});
+        const contact::SuctionCup* cup = cup_index < cups.size() ? &cups[cup_index] : nullptr;
+        if (cup == nullptr || !contact.contains("cup_pose")) {
+          violation(s, -1, "a suction hold without its cup among the plan's \"suction_cups\" and a "
+                           "\"cup_pose\": the cup cannot be checked");
+        } else {
+          const Isometry3d X_PC =
+              io::internal::PoseFromJson(contact["cup_pose"], context + ".contact.cup_pose");
+          if ((X_PC.translation() - point).norm() > surface_tolerance ||
+              X_PC.linear().col(2).dot(-normal.normalized()) < 1 - 1e-9) {
+            violation(s, -1, "the cup pose is not at the point facing along the inward normal");
+          }
+          // The seal: the surface within the cup's compliance of its lip plane at every test point
+          // (the exact distance to the mesh).
+          double worst = 0;
+          for (const Eigen::Vector2d& q : contact::SealTestPoints(*cup)) {
+            worst = std::max(worst, geometry::PointToSurfaceDistance(
+                                        *part.collision, X_PC * Vector3d(q.x(), q.y(), 0)));
+          }
+          if (worst > cup->compliance + surface_tolerance) {
+            violation(s, -1, fmt::format("the suction cup does not seal: the surface lies {:.4g} "
+                                         "from the lip's plane (compliance {:.4g})",
+                                         worst, cup->compliance));
+          }
+          // The hold: the part's weight on the cup at every pose of the path.
+          const geometry::MassProperties mass =
+              geometry::ComputeMassProperties(part.mesh, geometry::AnalyzeTopology(part.mesh));
+          const double mass_kg = mass.volume * std::pow(metres_per_unit, 3) * density;
+          double load = 0;
+          int worst_pose = 0;
+          for (std::size_t i = 0; i < motion_path.size(); ++i) {
+            const double l = CupLoad(*cup, X_PC, mass.center_of_mass, mass_kg, metres_per_unit,
+                                     1 + acceleration / 9.81, motion_path[i].linear().transpose() * -up);
+            if (l > load) {
+              load = l;
+              worst_pose = static_cast<int>(i);
+            }
+          }
+          if (load > 1 + 1e-6) {
+            violation(s, worst_pose,
+                      fmt::format("the suction cup cannot hold the part here: {:.3g} of its rated "
+                                  "force ({:.4g} N, safety factor {:.3g}) for {:.4g} kg",
+                                  load, cup->vacuum_force, cup->safety_factor, mass_kg));
+          }
+          tool_mesh = contact::SuctionMesh(X_PC, *cup);
+          tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
+          geometry::CollisionRequest request;
+          request.compute_contacts = false;
+          if (geometry::Collide(*tool, Isometry3d::Identity(), *part.collision,
+                                Isometry3d::Identity(), request)
+                  .collides) {
+            violation(s, -1, "the suction cup overlaps the part it holds");
+          }
+        }
+      } else if (kind != "none") {
+        violation(s, -1, fmt::format("unknown contact kind \"{}\"", kind));
+      }
+
+      // The path, interpolated: the part (and the tool) against the statics and the table.
+      bool reported_penetration = false, reported_table = false, reported_tool = false;
+      // One tracker per static part: the same depths as MeshPenetrationDepth pose by pose, with
+      // each probe measured again only once it has moved far enough to matter.
+      std::map<std::size_t, geometry::PenetrationTracker> trackers;
+      for (std::size_t q : statics) {
+        trackers.emplace(std::piecewise_construct, std::forward_as_tuple(q),
+                         std::forward_as_tuple(part.body, parts[q].body, tolerance + overlap(p, q)));
+      }
+      for (std::size_t i = 0; i + 1 < motion_path.size() || i == 0; ++i) {
+        const Isometry3d& a = motion_path[i];
+        const Isometry3d& b = motion_path[std::min(i + 1, motion_path.size() - 1)];
+        const double travel = (b * part.center - a * part.center).norm() + Angle(a, b) * part.radius;
+        const int pieces = std::max(1, static_cast<int>(std::ceil(travel / interpolation_step)));
+        for (int j = (i == 0 ? 0 : 1); j <= pieces; ++j) {
+          const Isometry3d X = Lerp(a, b, static_cast<double>(j) / pieces);
+          ++report.poses_checked;
+          const int pose = static_cast<int>(j == pieces && i + 1 < motion_path.size() ? i + 1 : i);
+          if (!reported_table && LowestAlong(part.mesh, X, up) < table - tolerance) {
+            violation(s, pose, fmt::format("the part goes {:.4g} below the table",
+                                           table - LowestAlong(part.mesh, X, up)));
+            reported_table = true;
+          }
+          for (std::size_t q : statics) {
+            if (!reported_penetration) {
+              const double allowed = tolerance + overlap(p, q);
+              const double depth = trackers.at(q).Depth(X, parts[q].X_WP, allowed);
+              if (depth > allowed) {
+                violation(s, pose, fmt::format("the part penetrates \"{}\" by {:.4g} or more "
+                                               "(allowed {:.3g})",
+                                               parts[q].id, depth, allowed));
+                reported_penetration = true;
+              }
+            }
+            if (tool && !reported_tool) {
+              geometry::CollisionRequest request;
+              request.compute_contacts = false;
+              if (geometry::Collide(*tool, X, *parts[q].collision, parts[q].X_WP, request).collides) {
+                violation(s, pose, fmt::format("the {} hits \"{}\"",
+                                               ToolName(kind), parts[q].id));
+                reported_tool = true;
+              }
+            }
+          }
+          if (tool && !reported_tool && LowestAlong(tool_mesh, X, up) < table - tolerance) {
+            violation(s, pose, fmt::format("the {} goes below the table",
+                                           ToolName(kind)));
+            reported_tool = true;
+          }
+        }
+        ++segments_done;
+        if (segments_done % 64 == 0) {
+          progress.Update(segments_done, fmt::format("step {} of {}", k + 1, steps.size()));
+        }
+        if (motion_path.size() == 1) break;
       }
     };
-    if (kind == "grasp") {
-      const json& points = Field(contact, "points", context + ".contact");
-      const json& normals = Field(contact, "normals", context + ".contact");
-      ASSEMBLE_INPUT_UNLESS(points.is_array() && points.size() == 2 && normals.is_array() &&
-                                normals.size() == 2,
-                            "{}.contact: a grasp needs two points and two normals", context);
-      contact::GraspPair pair;
-      for (int c = 0; c < 2; ++c) {
-        pair.points[c] = io::internal::Vector3FromJson(points[c], context + ".contact.points");
-        pair.normals[c] =
-            io::internal::Vector3FromJson(normals[c], context + ".contact.normals").normalized();
-        on_surface(pair.points[c], c == 0 ? "grasp point 0" : "grasp point 1");
+    if (!turn.empty()) {
+      const std::size_t before_turn = report.violations.size();
+      check_path(turn, turn_contact);
+      for (std::size_t v = before_turn; v < report.violations.size(); ++v) {
+        report.violations[v].what = "during the regrasp: " + report.violations[v].what;
+        report.violations[v].pose = -1;
       }
-      pair.width = (pair.points[1] - pair.points[0]).norm();
-      if (!InCone(pair.points[1] - pair.points[0], pair.normals[0], mu) ||
-          !InCone(pair.points[0] - pair.points[1], pair.normals[1], mu)) {
-        violation(s, -1, fmt::format("the grasp's closing line leaves a friction cone (μ = {:g})", mu));
-      }
-      if (gripper && contact.contains("gripper_pose")) {
-        const Isometry3d X_PG =
-            io::internal::PoseFromJson(contact["gripper_pose"], context + ".contact.gripper_pose");
-        tool_mesh = contact::GripperMesh(pair, X_PG, *gripper);
-        tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
-      } else {
-        violation(s, -1, "a grasp without the plan's \"gripper\" and a \"gripper_pose\": the "
-                         "fingers cannot be checked");
-      }
-    } else if (kind == "push") {
-      const Vector3d point = io::internal::Vector3FromJson(Field(contact, "point", context + ".contact"),
-                                                           context + ".contact.point");
-      const Vector3d normal = io::internal::Vector3FromJson(Field(contact, "normal", context + ".contact"),
-                                                            context + ".contact.normal");
-      const Vector3d force = io::internal::Vector3FromJson(Field(contact, "force", context + ".contact"),
-                                                           context + ".contact.force");
-      on_surface(point, "the push point");
-      if (!(force.norm() > 0) || !InCone(force, normal, mu)) {
-        violation(s, -1, fmt::format("the push force is not inside the friction cone (μ = {:g}) "
-                                     "pushing inward", mu));
-      }
-      if (gripper) {
-        tool_mesh = contact::PusherShape(*gripper).Transformed(
-            contact::PusherPose(point, normal.normalized(), *gripper));
-        tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
-      }
-    } else if (kind == "suction") {
-      const Vector3d point = io::internal::Vector3FromJson(
-          Field(contact, "point", context + ".contact"), context + ".contact.point");
-      const Vector3d normal = io::internal::Vector3FromJson(
-          Field(contact, "normal", context + ".contact"), context + ".contact.normal");
-      on_surface(point, "the suction cup's centre");
-      const std::size_t cup_index = contact.value("cup", std::size_t{0});
-      const contact::SuctionCup* cup = cup_index < cups.size() ? &cups[cup_index] : nullptr;
-      if (cup == nullptr || !contact.contains("cup_pose")) {
-        violation(s, -1, "a suction hold without its cup among the plan's \"suction_cups\" and a "
-                         "\"cup_pose\": the cup cannot be checked");
-      } else {
-        const Isometry3d X_PC =
-            io::internal::PoseFromJson(contact["cup_pose"], context + ".contact.cup_pose");
-        if ((X_PC.translation() - point).norm() > surface_tolerance ||
-            X_PC.linear().col(2).dot(-normal.normalized()) < 1 - 1e-9) {
-          violation(s, -1, "the cup pose is not at the point facing along the inward normal");
-        }
-        // The seal: the surface within the cup's compliance of its lip plane at every test point
-        // (the exact distance to the mesh).
-        double worst = 0;
-        for (const Eigen::Vector2d& q : contact::SealTestPoints(*cup)) {
-          worst = std::max(worst, geometry::PointToSurfaceDistance(
-                                      *part.collision, X_PC * Vector3d(q.x(), q.y(), 0)));
-        }
-        if (worst > cup->compliance + surface_tolerance) {
-          violation(s, -1, fmt::format("the suction cup does not seal: the surface lies {:.4g} "
-                                       "from the lip's plane (compliance {:.4g})",
-                                       worst, cup->compliance));
-        }
-        // The hold: the part's weight on the cup at every pose of the path.
-        const geometry::MassProperties mass =
-            geometry::ComputeMassProperties(part.mesh, geometry::AnalyzeTopology(part.mesh));
-        const double mass_kg = mass.volume * std::pow(metres_per_unit, 3) * density;
-        double load = 0;
-        int worst_pose = 0;
-        for (std::size_t i = 0; i < path.size(); ++i) {
-          const double l = CupLoad(*cup, X_PC, mass.center_of_mass, mass_kg, metres_per_unit,
-                                   1 + acceleration / 9.81, path[i].linear().transpose() * -up);
-          if (l > load) {
-            load = l;
-            worst_pose = static_cast<int>(i);
-          }
-        }
-        if (load > 1 + 1e-6) {
-          violation(s, worst_pose,
-                    fmt::format("the suction cup cannot hold the part here: {:.3g} of its rated "
-                                "force ({:.4g} N, safety factor {:.3g}) for {:.4g} kg",
-                                load, cup->vacuum_force, cup->safety_factor, mass_kg));
-        }
-        tool_mesh = contact::SuctionMesh(X_PC, *cup);
-        tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
-        geometry::CollisionRequest request;
-        request.compute_contacts = false;
-        if (geometry::Collide(*tool, Isometry3d::Identity(), *part.collision,
-                              Isometry3d::Identity(), request)
-                .collides) {
-          violation(s, -1, "the suction cup overlaps the part it holds");
-        }
-      }
-    } else if (kind != "none") {
-      violation(s, -1, fmt::format("unknown contact kind \"{}\"", kind));
     }
-
-    // The path, interpolated: the part (and the tool) against the statics and the table.
-    bool reported_penetration = false, reported_table = false, reported_tool = false;
-    // One tracker per static part: the same depths as MeshPenetrationDepth pose by pose, with
-    // each probe measured again only once it has moved far enough to matter.
-    std::map<std::size_t, geometry::PenetrationTracker> trackers;
-    for (std::size_t q : statics) {
-      trackers.emplace(std::piecewise_construct, std::forward_as_tuple(q),
-                       std::forward_as_tuple(part.body, parts[q].body, tolerance + overlap(p, q)));
-    }
-    for (std::size_t i = 0; i + 1 < path.size() || i == 0; ++i) {
-      const Isometry3d& a = path[i];
-      const Isometry3d& b = path[std::min(i + 1, path.size() - 1)];
-      const double travel = (b * part.center - a * part.center).norm() + Angle(a, b) * part.radius;
-      const int pieces = std::max(1, static_cast<int>(std::ceil(travel / interpolation_step)));
-      for (int j = (i == 0 ? 0 : 1); j <= pieces; ++j) {
-        const Isometry3d X = Lerp(a, b, static_cast<double>(j) / pieces);
-        ++report.poses_checked;
-        const int pose = static_cast<int>(j == pieces && i + 1 < path.size() ? i + 1 : i);
-        if (!reported_table && LowestAlong(part.mesh, X, up) < table - tolerance) {
-          violation(s, pose, fmt::format("the part goes {:.4g} below the table",
-                                         table - LowestAlong(part.mesh, X, up)));
-          reported_table = true;
-        }
-        for (std::size_t q : statics) {
-          if (!reported_penetration) {
-            const double allowed = tolerance + overlap(p, q);
-            const double depth = trackers.at(q).Depth(X, parts[q].X_WP, allowed);
-            if (depth > allowed) {
-              violation(s, pose, fmt::format("the part penetrates \"{}\" by {:.4g} or more "
-                                             "(allowed {:.3g})",
-                                             parts[q].id, depth, allowed));
-              reported_penetration = true;
-            }
-          }
-          if (tool && !reported_tool) {
-            geometry::CollisionRequest request;
-            request.compute_contacts = false;
-            if (geometry::Collide(*tool, X, *parts[q].collision, parts[q].X_WP, request).collides) {
-              violation(s, pose, fmt::format("the {} hits \"{}\"",
-                                             ToolName(kind), parts[q].id));
-              reported_tool = true;
-            }
-          }
-        }
-        if (tool && !reported_tool && LowestAlong(tool_mesh, X, up) < table - tolerance) {
-          violation(s, pose, fmt::format("the {} goes below the table",
-                                         ToolName(kind)));
-          reported_tool = true;
-        }
-      }
-      ++segments_done;
-      if (segments_done % 64 == 0) {
-        progress.Update(segments_done, fmt::format("step {} of {}", k + 1, steps.size()));
-      }
-      if (path.size() == 1) break;
-    }
+    check_path(path, step.value("contact", json::object()));
   }
   return report;
 }

@@ -17,6 +17,7 @@
     gripper: 0xb4b9bf,  // fingers and palm, semi-transparent
     cup: 0x7fb3e6,      // the suction cup's body
     stem: 0x9aa0a6,     // its stem and flange
+    regrasp: 0x9b7fd4,  // where a regrasp puts the part down (a ghost), and its turn
   };
   // The panel's words for a part's resting_status (others: 'on the table').
   const RESTS = {
@@ -457,6 +458,33 @@
     const order = plan.sequence;
     const stepOverlays = [];  // per plan step: {markers, path}, built when first shown
 
+    // A regrasp (step.regrasp): a ghost of the part where it is put down to be picked again, with
+    // the hold that turned it there, and the turn's path.
+    function regraspGroup(step) {
+      const group = new THREE.Group();
+      const o = objects[step.part];
+      const at = decompose(step.regrasp.placement);
+      const ghost = new THREE.Mesh(o.mesh.geometry, new THREE.MeshStandardMaterial({
+        color: COLORS.regrasp, transparent: true, opacity: 0.45, depthWrite: false }));
+      ghost.position.copy(at.p);
+      ghost.quaternion.copy(at.q);
+      group.add(ghost);
+      const held = contactGroup(step.regrasp.contact);
+      held.position.copy(at.p);
+      held.quaternion.copy(at.q);
+      held.traverse(function (node) { if (node.userData && node.userData.tool) node.userData.tool.regrasp = true; });
+      group.add(held);
+      const turn = (step.regrasp.path || []).map(decompose).map(function (x) {
+        return o.centroid.clone().applyQuaternion(x.q).add(x.p);
+      });
+      if (turn.length > 1) {
+        group.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(turn),
+                                 new THREE.LineBasicMaterial({ color: COLORS.regrasp })));
+      }
+      group.name = 'regrasp';
+      return group;
+    }
+
     function place(id, pose, color, opacity) {
       const o = objects[id];
       o.mesh.position.copy(pose.p);
@@ -498,8 +526,10 @@
           stepOverlays[k] = {
             markers: contactGroup(step.contact),
             path: new THREE.Line(line, new THREE.LineBasicMaterial({ color: COLORS.path })),
+            regrasp: step.regrasp ? regraspGroup(step) : null,
           };
         }
+        if (stepOverlays[k].regrasp) overlay.add(stepOverlays[k].regrasp);
         const markers = stepOverlays[k].markers;
         const solids = markers.getObjectByName('tool');
         if (solids) solids.visible = toolsShown();
@@ -520,7 +550,11 @@
         label('path-label', step.path.length + ' poses, length ' + fmt(step.path_length) + ' ' +
               (plan.units || ''));
         const info = partById[step.part] || {};
-        label('rest-label', RESTS[info.resting_status] || 'on the table');
+        label('rest-label', (RESTS[info.resting_status] || 'on the table') +
+              (step.regrasp ? '; regrasped: turned onto another face at its spot (' +
+                              (step.regrasp.contact && step.regrasp.contact.kind === 'suction'
+                                   ? 'suction cup' : 'two-finger grasp') + '), then picked again'
+                            : ''));
       }
       slider.value = String(current);
       document.getElementById('step-count').textContent = current + ' / ' + stepCount;
@@ -600,8 +634,9 @@
           const m = objects[p.id].mesh;
           poses[p.id] = { position: m.position.toArray(), quaternion: m.quaternion.toArray() };
         });
-        // The tool drawn now: one entry per solid, part frame and world.
-        const tools = [];
+        // The tool drawn now: one entry per solid, part frame and world (a regrasp's hold, drawn at
+        // its placement, in regrasp_tools).
+        const tools = [], regraspTools = [];
         overlay.updateMatrixWorld(true);
         overlay.traverse(function (node) {
           if (!node.userData || !node.userData.tool) return;
@@ -615,9 +650,10 @@
           let visible = true;
           node.traverseAncestors(function (a) { if (!a.visible) visible = false; });
           entry.visible = visible && node.visible;
-          tools.push(entry);
+          (entry.regrasp ? regraspTools : tools).push(entry);
         });
-        return { step: current, t: progress, poses: poses, tools: tools };
+        return { step: current, t: progress, poses: poses, tools: tools,
+                 regrasp_tools: regraspTools };
       },
     };
     document.body.dataset.ready = '1';

@@ -38,7 +38,8 @@ int MeasureRow(const fs::path& folder, double time_limit) {
     plan::PhysicsSequencer sequencer(disassembly::RemovalOptions{}, planner, options.contact);
     const plan::PipelineResult result = plan::RunPipeline(loaded.assembly, sequencer, options);
     const plan::Plan& p = result.plan;
-    std::size_t complete = 0;
+    std::size_t complete = 0, regrasps = 0;
+    for (const plan::PlanStep& step : p.steps) regrasps += step.regrasp.has_value();
     std::string tools;
     for (const plan::StepReport& s : result.steps) {
       complete += s.motion_status == motion::MotionStatus::kSolved &&
@@ -66,9 +67,10 @@ int MeasureRow(const fs::path& folder, double time_limit) {
                              ? "incomplete"
                              : "no sequence";
     std::printf(
-        "| %s | %zu | %s | %zu / %zu | %s | %.0f | %.0f | %.0f | %.0f | %.0f | %s | %.0f | %s |\n",
+        "| %s | %zu | %s | %zu / %zu | %s | %zu | %.0f | %.0f | %.0f | %.0f | %.0f | %s | %.0f | %s "
+        "|\n",
         Label(folder).c_str(), loaded.assembly.num_parts(), status, complete,
-        loaded.assembly.num_parts(), tools.empty() ? "-" : tools.c_str(), load_ms,
+        loaded.assembly.num_parts(), tools.empty() ? "-" : tools.c_str(), regrasps, load_ms,
         p.times.sequence_ms, p.times.motion_ms, p.times.contact_ms, load_ms + p.times.total_ms,
         verified.c_str(), PeakRssMb(), reason.empty() ? "-" : reason.c_str());
     return result.status == plan::PipelineResult::Status::kComplete ? 0 : 1;
@@ -92,14 +94,15 @@ int Main(int argc, char** argv) {
   std::printf(
       "target: total under 1.5 s median. total = load + sequence (setup included) + motion + "
       "contact; complete = steps with a motion and a contact; tools = what holds the part in "
-      "each step, in assembly order (G grasp, S suction cup, P push, - none); check = assemble "
+      "each step, in assembly order (G grasp, S suction cup, P push, - none); regrasps = steps "
+      "whose part is turned onto another face and picked up again; check = assemble "
       "verify on the written plan; why = the first incomplete step. Sequence time limit %.0f "
       "s.\n\n",
       time_limit);
   std::printf(
-      "| assembly | parts | plan | complete steps | tools | load ms | sequence ms | motion ms "
-      "| contact ms | total ms | check | peak RSS MB | why |\n"
-      "|---|--:|---|--:|---|--:|--:|--:|--:|--:|---|--:|---|\n");
+      "| assembly | parts | plan | complete steps | tools | regrasps | load ms | sequence ms "
+      "| motion ms | contact ms | total ms | check | peak RSS MB | why |\n"
+      "|---|--:|---|--:|---|--:|--:|--:|--:|--:|--:|---|--:|---|\n");
   int result = 0;
   for (const fs::path& folder : folders) {
     const int status =

@@ -51,8 +51,14 @@ struct VerifyReport {
 /// a static part or the table (the plane through the blueprint's lowest point, normal to up)
 /// beyond the tolerance; grasp points lie on the part's surface, the line between them lies in
 /// both friction cones, and the gripper's solids (from the plan's "gripper" and the contact's
-/// "gripper_pose") clear the static parts and the table along the whole path; a push point lies
-/// on the surface with the force inside its friction cone, pushing inward. Throws InputError
+/// "gripper_pose") clear the static parts and the table along the whole path; a suction cup's
+/// centre lies on the surface, its pose faces the surface, the surface under it lies within its
+/// compliance of the lip's plane (exact distances), the part's weight stays within its rated
+/// force at every pose and the cup clears the part, the static parts and the table; a push point
+/// lies on the surface with the force inside its friction cone, pushing inward; a regrasp's turn
+/// starts at the resting pose and ends at its placement, where the step's path starts, the
+/// placement stands on the table (the centre of mass over its support), and the turn is checked
+/// like a path with its own contact. Throws InputError
 /// (naming the file) when the file cannot be read or is not a plan at all; everything else is a
 /// violation in the report.
 VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOptions& options = {});

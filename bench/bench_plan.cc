@@ -67,7 +67,8 @@ int MeasureRow(const fs::path& folder, double time_limit) {
                              ? "incomplete"
                              : "no sequence";
     std::printf(
-        "| %s | %zu | %s | %zu / %zu | %s | %zu | %.0f | %.0f | %.0f | %.0f | %.0f | %s | %.0f | %s "
+        "| %s | %zu | %s | %zu / %zu | %s | %zu | %.0f | %.0f | %.0f | %.0f | %.0f | %s | %.0f | "
+        "%s "
         "|\n",
         Label(folder).c_str(), loaded.assembly.num_parts(), status, complete,
         loaded.assembly.num_parts(), tools.empty() ? "-" : tools.c_str(), regrasps, load_ms,

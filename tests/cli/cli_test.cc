@@ -184,8 +184,8 @@ TEST(CliTest, DisassembleWithContactsReportsAContactPerRemoval) {
   // A tool file: a suction-only cell (a cup narrower than the beam's 1.27 wide bars) lifts every
   // part by suction.
   testing::WriteFile(dir / "cup.json", R"({"tools": [{"kind": "suction", "cup_radius": 0.4}]})");
-  const CommandResult cup = RunCommand(Assemble("disassemble --contacts --tools " +
-                                                (dir / "cup.json").string() + " " + beam));
+  const CommandResult cup = RunCommand(
+      Assemble("disassemble --contacts --tools " + (dir / "cup.json").string() + " " + beam));
   EXPECT_EQ(cup.exit_code, 0) << cup.out << cup.err;
   EXPECT_NE(cup.out.find("0 grasps, 7 suction holds, 0 pushes accepted"), std::string::npos)
       << cup.out;

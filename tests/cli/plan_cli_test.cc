@@ -19,11 +19,10 @@ using testing::ExpectBadInput;
 using testing::RunCommand;
 
 // Plans `assembly` into `out`, then verifies it; returns the plan's JSON.
-nlohmann::json PlanAndVerify(const std::filesystem::path& assembly, const std::filesystem::path& out,
-                             const std::string& flags = "") {
-  const CommandResult plan = RunCommand(
-      Assemble("plan " + assembly.string() + " -o " + out.string() + (flags.empty() ? "" : " ") +
-               flags));
+nlohmann::json PlanAndVerify(const std::filesystem::path& assembly,
+                             const std::filesystem::path& out, const std::string& flags = "") {
+  const CommandResult plan = RunCommand(Assemble(
+      "plan " + assembly.string() + " -o " + out.string() + (flags.empty() ? "" : " ") + flags));
   EXPECT_EQ(plan.exit_code, 0) << plan.out << plan.err;
   EXPECT_NE(plan.out.find("step  part"), std::string::npos) << plan.out;  // the step table
   EXPECT_NE(plan.out.find("time       sequence"), std::string::npos) << plan.out;
@@ -222,13 +221,13 @@ TEST_P(HolderRealPlanTest, ThePanelIsCarriedBySuctionOrWaitsInAHolder) {
     EXPECT_NE(part["resting_status"], "in a holder") << part["id"];
   }
 
-  const nlohmann::json held = PlanAndVerify(folder(), dir.path() / "held", "--no-suction --holders");
+  const nlohmann::json held =
+      PlanAndVerify(folder(), dir.path() / "held", "--no-suction --holders");
   EXPECT_EQ(status_of(held, "5"), "in a holder");
   EXPECT_EQ(contact_of(held, "5"), "grasp");
 
-  const CommandResult refused = RunCommand(Assemble("plan " + folder().string() + " -o " +
-                                                    (dir.path() / "refused").string() +
-                                                    " --no-suction"));
+  const CommandResult refused = RunCommand(Assemble(
+      "plan " + folder().string() + " -o " + (dir.path() / "refused").string() + " --no-suction"));
   EXPECT_EQ(refused.exit_code, 1) << refused.out << refused.err;
   EXPECT_NE(refused.out.find("part 5: no stable hull face leaves a grasp"), std::string::npos)
       << refused.out;

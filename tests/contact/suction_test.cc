@@ -32,16 +32,19 @@ SuctionCup MillimetreCup() {
   return ResolveSuctionCup(params, 200, 1e-3, 0.02);
 }
 
-bool SealsAt(const geometry::Assembly& assembly, const Eigen::Vector3d& p,
-             const Eigen::Vector3d& n, const SuctionCup& cup, double* worst = nullptr) {
+bool SealsAt(const geometry::Assembly& assembly, const Eigen::Vector3d& p, const Eigen::Vector3d& n,
+             const SuctionCup& cup, double* worst = nullptr) {
   const Eigen::Isometry3d X_PC = SuctionFrame(p, n);
   const std::vector<Eigen::Vector2d> points = SealTestPoints(cup);
   const geometry::SignedDistanceField::Query sdf(assembly.geometry(0).sdf());
-  const bool field = Seals(sdf, X_PC, points, cup.compliance + assembly.geometry(0).sdf().voxel_size());
-  const bool mesh = SealsOnMesh(assembly.geometry(0).collision_mesh(), X_PC, points,
-                                cup.compliance, worst);
+  const bool field =
+      Seals(sdf, X_PC, points, cup.compliance + assembly.geometry(0).sdf().voxel_size());
+  const bool mesh =
+      SealsOnMesh(assembly.geometry(0).collision_mesh(), X_PC, points, cup.compliance, worst);
   // The field's test (with a voxel of slack) never rejects what the exact one accepts.
-  if (mesh) EXPECT_TRUE(field);
+  if (mesh) {
+    EXPECT_TRUE(field);
+  }
   return mesh;
 }
 
@@ -82,7 +85,7 @@ TEST(SuctionTest, SealsOnAGentleCurveWithinTheCompliance) {
 }
 
 TEST(SuctionTest, UtilisationGrowsWithTheWeightAndItsLever) {
-  const SuctionCup cup = MillimetreCup();  // 18.8 N
+  const SuctionCup cup = MillimetreCup();                             // 18.8 N
   const Eigen::Isometry3d X_PC = SuctionFrame({0, 0, 5}, {0, 0, 1});  // on top, pulling up
   HeldLoad load;
   load.mass_kg = 0.5;
@@ -175,9 +178,10 @@ TEST_F(FlatPanelTest, APartTooHeavyForTheCupIsNotLifted) {
   // weight is too much wherever the cup goes.
   ContactQuery hanging = Lift();
   hanging.table_height.reset();
-  hanging.motion_W = {Eigen::Isometry3d(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX())),
-                      Eigen::Isometry3d(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()) *
-                                        Eigen::Translation3d(0, 0, -80)) };
+  hanging.motion_W = {
+      Eigen::Isometry3d(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX())),
+      Eigen::Isometry3d(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()) *
+                        Eigen::Translation3d(0, 0, -80))};
   // Upside down, then also the right way up: no point holds at both.
   hanging.motion_W.push_back(Translation(0, 0, 100));
   const ContactResult heavy = planner.Plan(hanging);
@@ -260,7 +264,8 @@ TEST(ToolFileTest, BadFilesNameTheFileAndTheProblem) {
       {R"({"tools": [{"max_opening": 1}]})", "\"kind\""},
       {R"({"tools": [{"kind": "suction"}]})", "needs its 'cup_radius'"},
       {R"({"tools": [{"kind": "gripper"}]})", "needs its 'max_opening'"},
-      {R"({"tools": [{"kind": "suction", "cup_radius": -2}]})", "'cup_radius': expected a positive"},
+      {R"({"tools": [{"kind": "suction", "cup_radius": -2}]})",
+       "'cup_radius': expected a positive"},
       {R"({"tools": [{"kind": "gripper", "max_opening": 0}]})", "max_opening"},
       {R"({"tools": [{"kind": "suction", "cup_radius": 1, "stem_length": -1}]})", "stem_length"},
       {R"({"tools": [{"kind": "suction", "cup_radius": 1, "safety_factor": 0.5}]})",

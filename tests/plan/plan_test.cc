@@ -1,12 +1,12 @@
 #include "assemble/plan/plan.h"
 
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "assemble/common/error.h"
 #include "assemble/common/log.h"
@@ -250,8 +250,10 @@ TEST_F(RegraspTest, APegGivenLyingIsTurnedUprightAndPickedUpAgain) {
   nlohmann::json j = nlohmann::json::parse(Slurp(path));
   ASSERT_TRUE(j["steps"][1].contains("regrasp"));
   nlohmann::json moved = j;
-  moved["steps"][1]["regrasp"]["placement"][0][3] = moved["steps"][1]["regrasp"]["placement"][0][3].get<double>() + 3;
-  moved["steps"][1]["regrasp"]["path"].back()[0][3] = moved["steps"][1]["regrasp"]["placement"][0][3];
+  moved["steps"][1]["regrasp"]["placement"][0][3] =
+      moved["steps"][1]["regrasp"]["placement"][0][3].get<double>() + 3;
+  moved["steps"][1]["regrasp"]["path"].back()[0][3] =
+      moved["steps"][1]["regrasp"]["placement"][0][3];
   std::ofstream(path) << moved.dump(1);
   const VerifyReport shifted = VerifyPlan(path);
   bool says = false;
@@ -263,9 +265,11 @@ TEST_F(RegraspTest, APegGivenLyingIsTurnedUprightAndPickedUpAgain) {
   // Placed on its edge: a quarter turn about y of the standing placement... simply raised
   // 5 mm off the table, and tilted 30°, it neither lies on the table nor stands.
   Eigen::Isometry3d X_bad = result.plan.steps[1].regrasp->X_WP_place;
-  X_bad.linear() = Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitY()).toRotationMatrix() * X_bad.linear();
+  X_bad.linear() =
+      Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitY()).toRotationMatrix() * X_bad.linear();
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 4; ++c) tipped["steps"][1]["regrasp"]["placement"][r][c] = X_bad.matrix()(r, c);
+    for (int c = 0; c < 4; ++c)
+      tipped["steps"][1]["regrasp"]["placement"][r][c] = X_bad.matrix()(r, c);
   }
   std::ofstream(path) << tipped.dump(1);
   const VerifyReport fallen = VerifyPlan(path);

@@ -1,11 +1,11 @@
 #include "assemble/plan/verify.h"
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "assemble/common/error.h"
 #include "assemble/contact/suction.h"
@@ -136,12 +136,17 @@ VerifyReport VerifySuctionEdited(const std::function<void(json&)>& edit) {
     params.flange_thickness = 4;
     const contact::SuctionCup cup = contact::ResolveSuctionCup(params, 50, 1e-3, 0.01);
     j["suction_cups"] = json::array();
-    j["suction_cups"].push_back(json{{"cup_radius", cup.cup_radius},         {"cup_height", cup.cup_height},
-                    {"compliance", cup.compliance},         {"stem_radius", cup.stem_radius},
-                    {"stem_length", cup.stem_length},       {"flange_radius", cup.flange_radius},
-                    {"flange_thickness", cup.flange_thickness}, {"standoff", cup.standoff},
-                    {"rated_force", cup.vacuum_force},      {"mu", cup.mu},
-                    {"safety_factor", cup.safety_factor}});
+    j["suction_cups"].push_back(json{{"cup_radius", cup.cup_radius},
+                                     {"cup_height", cup.cup_height},
+                                     {"compliance", cup.compliance},
+                                     {"stem_radius", cup.stem_radius},
+                                     {"stem_length", cup.stem_length},
+                                     {"flange_radius", cup.flange_radius},
+                                     {"flange_thickness", cup.flange_thickness},
+                                     {"standoff", cup.standoff},
+                                     {"rated_force", cup.vacuum_force},
+                                     {"mu", cup.mu},
+                                     {"safety_factor", cup.safety_factor}});
     j["loads"] = {{"density", 1000}, {"acceleration", 4.9}, {"metres_per_unit", 1e-3}};
     const Eigen::Isometry3d X_PC = contact::SuctionFrame({0, 0, 5}, {0, 0, 1});
     json pose = json::array();
@@ -149,9 +154,10 @@ VerifyReport VerifySuctionEdited(const std::function<void(json&)>& edit) {
       pose.push_back(json::array());
       for (int c = 0; c < 4; ++c) pose[r].push_back(X_PC.matrix()(r, c));
     }
-    j["steps"][1]["contact"] = {{"kind", "suction"}, {"mu", 0.5},     {"point", {0.0, 0.0, 5.0}},
-                                {"normal", {0.0, 0.0, 1.0}}, {"quality", 0.9},
-                                {"utilisation", 0.1}, {"cup_pose", pose}};
+    j["steps"][1]["contact"] = {{"kind", "suction"},        {"mu", 0.5},
+                                {"point", {0.0, 0.0, 5.0}}, {"normal", {0.0, 0.0, 1.0}},
+                                {"quality", 0.9},           {"utilisation", 0.1},
+                                {"cup_pose", pose}};
     edit(j);
   });
 }

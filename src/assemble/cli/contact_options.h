@@ -1,13 +1,12 @@
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <cctype>
 #include <cstdint>
 #include <string>
 
-#include <CLI/CLI.hpp>
-
-#include "assemble/contact/gripper.h"
 #include "assemble/contact/contact_planner.h"
+#include "assemble/contact/gripper.h"
 #include "assemble/contact/tools.h"
 
 namespace assemble::cli {
@@ -23,7 +22,8 @@ struct ContactArgs {
   CLI::Option* gripper_option = nullptr;  ///< set by AddContactOptions
 };
 
-/// Adds --mu, --gripper, --tools and --no-suction. `prefix` starts their help ("With --contacts: " for disassemble).
+/// Adds --mu, --gripper, --tools and --no-suction. `prefix` starts their help ("With --contacts: "
+/// for disassemble).
 inline void AddContactOptions(CLI::App* cmd, ContactArgs* args, const std::string& prefix = "") {
   const auto help = [&prefix](std::string text) {
     if (prefix.empty()) text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
@@ -40,8 +40,8 @@ inline void AddContactOptions(CLI::App* cmd, ContactArgs* args, const std::strin
       "--tools", args->tools_path,
       help("the cell's tools (JSON, assemble-tools/1: a gripper and/or suction cups, docs/"
            "formats.md; default: a gripper and two cups, sized to the assembly)"));
-  CLI::Option* no_suction = cmd->add_flag(
-      "--no-suction", args->no_suction, help("the cell has no suction cups, only the gripper"));
+  CLI::Option* no_suction = cmd->add_flag("--no-suction", args->no_suction,
+                                          help("the cell has no suction cups, only the gripper"));
   tools->excludes(args->gripper_option);
   tools->excludes(no_suction);
 }

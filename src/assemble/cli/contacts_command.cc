@@ -147,11 +147,12 @@ Runner AddContactsCommand(CLI::App& app) {
     }
     const contact::ContactResult& suction = report.suction;
     if (suction.status == contact::ContactStatus::kSuction) {
-      std::printf("\nsuction    point %s normal %s, utilisation %.3g (%zu of %zu samples hold the "
-                  "weight, %zu of those checked do not seal, %zu collide)\n",
-                  Vec(suction.points_P[0]).c_str(), Dir(suction.normals_P[0]).c_str(),
-                  suction.utilisation, suction.suction_candidates, model.samples().size(),
-                  suction.suction_no_seal, suction.suction_rejected);
+      std::printf(
+          "\nsuction    point %s normal %s, utilisation %.3g (%zu of %zu samples hold the "
+          "weight, %zu of those checked do not seal, %zu collide)\n",
+          Vec(suction.points_P[0]).c_str(), Dir(suction.normals_P[0]).c_str(), suction.utilisation,
+          suction.suction_candidates, model.samples().size(), suction.suction_no_seal,
+          suction.suction_rejected);
     } else {
       std::printf("\nsuction    none: %s\n", suction.reason.c_str());
     }

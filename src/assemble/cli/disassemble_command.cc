@@ -243,10 +243,11 @@ Runner AddDisassembleCommand(CLI::App& app) {
                 st.sweeps_skipped, st.simulations_skipped);
     std::printf("cages      %zu parts proved caged: no push simulated\n", st.cage_proofs);
     if (contact_check) {
-      std::printf("contacts   %zu removals rejected by the contact check (mu %.3g; %zu grasps, %zu "
-                  "suction holds, %zu pushes accepted)\n",
-                  st.exec_rejections, contact_check->planner().gripper().mu, contact_check->grasps(),
-                  contact_check->suctions(), contact_check->pushes());
+      std::printf(
+          "contacts   %zu removals rejected by the contact check (mu %.3g; %zu grasps, %zu "
+          "suction holds, %zu pushes accepted)\n",
+          st.exec_rejections, contact_check->planner().gripper().mu, contact_check->grasps(),
+          contact_check->suctions(), contact_check->pushes());
     }
     if (st.numerical_warnings > 0) std::printf("warnings   %zu numerical (simulations stopped)\n", st.numerical_warnings);
     if (!args->json_path.empty()) {

@@ -258,9 +258,8 @@ ContactResult SolveSuction(const ContactQuery& query, const PartContactModel& mo
   for (Verdict v : verdicts) result.suction_no_seal += v == Verdict::kNoSeal;
   result.suction_rejected = result.suction_tried - result.suction_no_seal - found.size();
   if (found.empty()) {
-    const double least = utilisation.empty()
-                             ? 0.0
-                             : *std::min_element(utilisation.begin(), utilisation.end());
+    const double least =
+        utilisation.empty() ? 0.0 : *std::min_element(utilisation.begin(), utilisation.end());
     if (order.empty()) {
       *reason = fmt::format(
           "the cup cannot hold the part's weight ({:.3g} kg, {:.3g} N rated, safety factor {:.3g}) "
@@ -597,8 +596,9 @@ const PartContactModel& ContactPlanner::Model(const geometry::PartGeometry& part
   // Built in an isolated TBB region: the build runs parallel loops, and a thread waiting in one
   // must not pick up an outer task that asks for this same model (re-entering call_once).
   std::call_once(slot->once, [&] {
-    tbb::this_task_arena::isolate(
-        [&] { slot->model = std::make_unique<PartContactModel>(part, gripper_, suction_, options_); });
+    tbb::this_task_arena::isolate([&] {
+      slot->model = std::make_unique<PartContactModel>(part, gripper_, suction_, options_);
+    });
   });
   return *slot->model;
 }
@@ -643,8 +643,8 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   }
   motion.table_height = query.table_height;
   motion.up = query.up.normalized();
-  double tool_reach = g.finger_length + g.palm_thickness + g.max_opening +
-                      2 * g.finger_thickness + std::max(g.pusher_length, g.pad_height);
+  double tool_reach = g.finger_length + g.palm_thickness + g.max_opening + 2 * g.finger_thickness +
+                      std::max(g.pusher_length, g.pad_height);
   for (const SuctionCup& cup : suction_) {
     tool_reach = std::max(tool_reach, cup.reach() + cup.flange_radius);
   }
@@ -814,11 +814,11 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
       !options_.use_gripper ? "the cell has no gripper"
       : pairs.empty()       ? "no antipodal pair within the opening"
                             : fmt::format(
-                          "every grasp collides along the motion ({} candidates: {} with the "
-                          "part itself, {} with the table, {} with static parts at the start, "
-                          "{} later)",
-                          result.grasps_tried, result.grasps_hit_part, result.grasps_hit_table,
-                          result.grasps_hit_start, result.grasps_hit_motion);
+                                  "every grasp collides along the motion ({} candidates: {} with the "
+                                        "part itself, {} with the table, {} with static parts at the start, "
+                                        "{} later)",
+                                  result.grasps_tried, result.grasps_hit_part, result.grasps_hit_table,
+                                  result.grasps_hit_start, result.grasps_hit_motion);
   // ---- Suction: surface samples by the cup's utilisation, then the seal and collisions. ----
   // Every cup of the cell; the hold of least utilisation wins (ties: the first cup). The counts
   // add up over the cups.
@@ -843,7 +843,8 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
          held.utilisation < report.suction.utilisation)) {
       report.suction = held;
     }
-    if (suction_.size() > 1) reason = fmt::format("cup {} (radius {:.3g}): {}", c, suction_[c].cup_radius, reason);
+    if (suction_.size() > 1)
+      reason = fmt::format("cup {} (radius {:.3g}): {}", c, suction_[c].cup_radius, reason);
     suction_reason += (c == 0 ? "" : "; ") + reason;
   }
   result.suction_candidates = counts.suction_candidates;
@@ -882,7 +883,7 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
       report.best = result;
     }
     report.push = result;
-    report.push.reason = !options_.use_gripper ? "the cell has no gripper to push with"
+    report.push.reason = !options_.use_gripper  ? "the cell has no gripper to push with"
                          : !options_.allow_push ? "pushes are disabled"
                                                 : "no push asked for (a holds-only query, or a "
                                                   "motion in pieces)";

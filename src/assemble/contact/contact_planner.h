@@ -206,8 +206,7 @@ class PartContactModel {
   /// The same for the pusher at `sample`.
   bool PusherHitsPart(std::size_t sample, const std::function<bool()>& compute) const;
   /// The same for suction cup `cup` at `sample`.
-  bool CupHitsPart(std::size_t cup, std::size_t sample,
-                   const std::function<bool()>& compute) const;
+  bool CupHitsPart(std::size_t cup, std::size_t sample, const std::function<bool()>& compute) const;
   /// Whether suction cup `cup` seals at `sample` (Seals on the part's signed distance field,
   /// then SealsOnMesh): computed on the first call, remembered.
   bool SealsAt(std::size_t cup, std::size_t sample) const;
@@ -257,9 +256,10 @@ class PartContactModel {
 /// (SuctionSolids) clear the part, the table and the static parts along the motion; else the push
 /// point of least residual (then least force, then sample index) within max_push_residual whose
 /// pusher (PusherShape at PusherPose) is collision-free along the motion. Without the gripper
-/// there are no grasps and no pushes; without a suction cup no suction holds. Per-part models are built on first use and kept (keyed by the
-/// PartGeometry's address, which must stay alive). Thread-safe and deterministic: candidates are
-/// checked in parallel blocks, and the winner is the first feasible one in ranking order.
+/// there are no grasps and no pushes; without a suction cup no suction holds. Per-part models are
+/// built on first use and kept (keyed by the PartGeometry's address, which must stay alive).
+/// Thread-safe and deterministic: candidates are checked in parallel blocks, and the winner is the
+/// first feasible one in ranking order.
 class ContactPlanner {
  public:
   /// `reference_length` (> 0) resolves the tools' default lengths (use the assembly diagonal).

@@ -13,8 +13,8 @@
 
 #include "assemble/common/error.h"
 #include "assemble/contact/grasp_quality.h"
-#include "assemble/geometry/ray_cast.h"
 #include "assemble/geometry/primitives.h"
+#include "assemble/geometry/ray_cast.h"
 
 namespace assemble::contact {
 

@@ -190,8 +190,7 @@ double SuctionUtilisation(const SuctionCup& cup, const Eigen::Isometry3d& X_PC,
   // The cup's force and moment on the part (about the contact), balancing the weight, in
   // newtons and newton-metres; n is the outward normal (the cup pulls along it).
   const Eigen::Vector3d n = -X_PC.linear().col(2);
-  const Eigen::Vector3d arm_m =
-      (load.center_of_mass_P - X_PC.translation()) * load.metres_per_unit;
+  const Eigen::Vector3d arm_m = (load.center_of_mass_P - X_PC.translation()) * load.metres_per_unit;
   const Eigen::Vector3d weight = load.mass_kg * kGravity * load.load_factor * gravity_P;
   const Eigen::Vector3d force = -weight;
   const Eigen::Vector3d moment = -arm_m.cross(weight);
@@ -203,10 +202,9 @@ double SuctionUtilisation(const SuctionCup& cup, const Eigen::Isometry3d& X_PC,
   const double tilt = s * (moment - moment.dot(n) * n).norm();
   const double r = cup.cup_radius * load.metres_per_unit;
   const double seal = pull_load + 2 * tilt / r;
-  const double friction = cup.mu > 0 ? pull_load + (shear + twist / r) / cup.mu
-                                     : (shear + twist > 0
-                                            ? std::numeric_limits<double>::infinity()
-                                            : pull_load);
+  const double friction =
+      cup.mu > 0 ? pull_load + (shear + twist / r) / cup.mu
+                 : (shear + twist > 0 ? std::numeric_limits<double>::infinity() : pull_load);
   return std::max(seal, friction) / cup.vacuum_force;
 }
 

@@ -25,11 +25,11 @@ namespace assemble::contact {
 
 /// Default suction-cup lengths as fractions of the reference length (the assembly diagonal D),
 /// like the gripper's: a bellows cup of 5 % of D radius on a stem.
-inline constexpr double kDefaultCupRadius = 0.05;      ///< lip radius r
-inline constexpr double kDefaultCupHeight = 0.02;      ///< cup body, lip to stem
-inline constexpr double kDefaultStemRadius = 0.006;    ///< stem (vacuum line and arm)
-inline constexpr double kDefaultStemLength = 0.2;      ///< cup to flange
-inline constexpr double kDefaultFlangeRadius = 0.03;   ///< wrist flange at the stem's end
+inline constexpr double kDefaultCupRadius = 0.05;     ///< lip radius r
+inline constexpr double kDefaultCupHeight = 0.02;     ///< cup body, lip to stem
+inline constexpr double kDefaultStemRadius = 0.006;   ///< stem (vacuum line and arm)
+inline constexpr double kDefaultStemLength = 0.2;     ///< cup to flange
+inline constexpr double kDefaultFlangeRadius = 0.03;  ///< wrist flange at the stem's end
 inline constexpr double kDefaultFlangeThickness = 0.02;
 /// Default compliance: the lip follows the surface this far out of its plane, as a fraction of r.
 inline constexpr double kDefaultCupCompliance = 0.1;
@@ -51,10 +51,10 @@ struct SuctionParams {
   std::optional<double> stem_length;
   std::optional<double> flange_radius;
   std::optional<double> flange_thickness;
-  double vacuum_pressure = 60000;      ///< Pa below ambient (a typical ejector's 0.6 bar)
-  std::optional<double> rated_force;   ///< N; when set, F_v instead of pressure × lip area
-  double mu = 0.5;                     ///< lip–part friction (rubber on a dry surface)
-  double safety_factor = 2;            ///< loads are multiplied by this (≥ 1)
+  double vacuum_pressure = 60000;     ///< Pa below ambient (a typical ejector's 0.6 bar)
+  std::optional<double> rated_force;  ///< N; when set, F_v instead of pressure × lip area
+  double mu = 0.5;                    ///< lip–part friction (rubber on a dry surface)
+  double safety_factor = 2;           ///< loads are multiplied by this (≥ 1)
   bool operator==(const SuctionParams&) const = default;
 };
 
@@ -75,8 +75,8 @@ struct SuctionCup {
   double stem_length = 0;
   double flange_radius = 0;
   double flange_thickness = 0;
-  double standoff = 0;         ///< gap kept between the cup body and the surface in checks
-  double vacuum_force = 0;     ///< F_v, N
+  double standoff = 0;      ///< gap kept between the cup body and the surface in checks
+  double vacuum_force = 0;  ///< F_v, N
   double mu = 0.5;
   double safety_factor = 2;
   bool operator==(const SuctionCup&) const = default;

@@ -56,7 +56,8 @@ SuctionParams ParseSuction(const json& tool, const std::string& where) {
       p.rated_force = Positive(value, field);
     } else if (key == "mu") {
       p.mu = Number(value, field);
-      if (p.mu < 0) throw InputError(fmt::format("{}: expected a number >= 0, got {}", field, p.mu));
+      if (p.mu < 0)
+        throw InputError(fmt::format("{}: expected a number >= 0, got {}", field, p.mu));
     } else if (key == "safety_factor") {
       p.safety_factor = Number(value, field);
       if (!(p.safety_factor >= 1)) {
@@ -88,8 +89,8 @@ ContactOptions ParseToolsJson(const std::string& text, const std::string& source
     const std::string field = fmt::format("{}: field '{}'", source, key);
     if (key == "format") {
       if (value != "assemble-tools/1") {
-        throw InputError(fmt::format("{}: expected \"assemble-tools/1\", got {}", field,
-                                     value.dump()));
+        throw InputError(
+            fmt::format("{}: expected \"assemble-tools/1\", got {}", field, value.dump()));
       }
     } else if (key == "density") {
       options.density = Positive(value, field);
@@ -114,9 +115,10 @@ ContactOptions ParseToolsJson(const std::string& text, const std::string& source
         const json& tool = value[k];
         const std::string where = fmt::format("{}: tools[{}]", source, k);
         if (!tool.is_object() || !tool.contains("kind") || !tool["kind"].is_string()) {
-          throw InputError(fmt::format("{}: expected an object with a \"kind\" (\"gripper\" or "
-                                       "\"suction\")",
-                                       where));
+          throw InputError(
+              fmt::format("{}: expected an object with a \"kind\" (\"gripper\" or "
+                          "\"suction\")",
+                          where));
         }
         const std::string kind = tool["kind"].get<std::string>();
         if (kind == "gripper") {
@@ -133,8 +135,8 @@ ContactOptions ParseToolsJson(const std::string& text, const std::string& source
         } else if (kind == "suction") {
           options.suction.push_back(ParseSuction(tool, where));
         } else {
-          throw InputError(fmt::format("{}: unknown tool kind \"{}\" (known: gripper, suction)",
-                                       where, kind));
+          throw InputError(
+              fmt::format("{}: unknown tool kind \"{}\" (known: gripper, suction)", where, kind));
         }
       }
     } else {
@@ -142,9 +144,10 @@ ContactOptions ParseToolsJson(const std::string& text, const std::string& source
     }
   }
   if (!tools_seen || (!options.use_gripper && options.suction.empty())) {
-    throw InputError(fmt::format("{}: the cell has no tools (give \"tools\": [...] with a "
-                                 "\"gripper\" or a \"suction\" cup)",
-                                 source));
+    throw InputError(
+        fmt::format("{}: the cell has no tools (give \"tools\": [...] with a "
+                    "\"gripper\" or a \"suction\" cup)",
+                    source));
   }
   return options;
 }

@@ -11,10 +11,11 @@
 namespace assemble::disassembly {
 
 /// The paper's real `isExec`: a removal counts only when the contact level finds a hold (a grasp
-/// or, when the cell has a suction cup, a suction hold) or a push that can carry the part along the whole removal path, with the parts still present as
-/// obstacles and the table (the plane through the assembled blueprint's lowest point, normal to
-/// up) below. Per-part grasp candidates are built once (contact::ContactPlanner's models) and
-/// reused for every removal of that part. Thread-safe and deterministic.
+/// or, when the cell has a suction cup, a suction hold) or a push that can carry the part along the
+/// whole removal path, with the parts still present as obstacles and the table (the plane through
+/// the assembled blueprint's lowest point, normal to up) below. Per-part grasp candidates are built
+/// once (contact::ContactPlanner's models) and reused for every removal of that part. Thread-safe
+/// and deterministic.
 class ContactExecutabilityCheck : public ExecutabilityCheck {
  public:
   /// The gripper's default lengths are relative to the assembly diagonal.

@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-
 #include <tbb/parallel_for.h>
 
 #include <cmath>
@@ -22,7 +21,8 @@ namespace assemble::plan {
 namespace {
 
 // A contact of the contact level in the plan's form.
-PlanContact ToPlanContact(const contact::ContactResult& c, const contact::ContactPlanner& contacts) {
+PlanContact ToPlanContact(const contact::ContactResult& c,
+                          const contact::ContactPlanner& contacts) {
   PlanContact pc;
   pc.mu = contacts.gripper().mu;
   pc.points_P = c.points_P;
@@ -68,7 +68,8 @@ Eigen::Isometry3d PlaceAtSpot(const geometry::Part& part, const Eigen::Matrix3d&
   X.linear() = R_WP;
   X.translation() = box_centre(X_rest) - box_centre(X);
   double lowest = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3d& v : part.mesh.vertices) lowest = std::min(lowest, table.HeightOf(X * v));
+  for (const Eigen::Vector3d& v : part.mesh.vertices)
+    lowest = std::min(lowest, table.HeightOf(X * v));
   X.translation() -= lowest * table.up_W;
   return X;
 }
@@ -111,8 +112,8 @@ void ChooseTools(const geometry::Assembly& assembly, const contact::ContactPlann
       const contact::GraspPair* best = contacts.Model(assembly.geometry(part)).RankedPair(0);
       best_epsilon = best != nullptr ? best->epsilon : 0;
     }
-    for (const contact::ContactResult* c : {choices.grasps.empty() ? nullptr : &choices.grasps[0],
-                                            &choices.suction}) {
+    for (const contact::ContactResult* c :
+         {choices.grasps.empty() ? nullptr : &choices.grasps[0], &choices.suction}) {
       if (c == nullptr || c->status == contact::ContactStatus::kNone) continue;
       options[k].push_back({ToolOf(*c), c, 1 - contact::HoldScore(*c, best_epsilon)});
     }
@@ -158,10 +159,10 @@ void ChooseTools(const geometry::Assembly& assembly, const contact::ContactPlann
 
 std::unique_ptr<disassembly::ContactExecutabilityCheck> Sequencer::MakeContactCheck(
     const geometry::Assembly& assembly, const contact::ContactOptions& options) const {
-  const bool same = shared_contacts_ != nullptr &&
-                    shared_contacts_->options() == contact::ForAssembly(options, assembly) &&
-                    shared_contacts_->gripper() ==
-                        contact::ResolveGripper(options.gripper, assembly.Diagonal());
+  const bool same =
+      shared_contacts_ != nullptr &&
+      shared_contacts_->options() == contact::ForAssembly(options, assembly) &&
+      shared_contacts_->gripper() == contact::ResolveGripper(options.gripper, assembly.Diagonal());
   if (same) {
     return std::make_unique<disassembly::ContactExecutabilityCheck>(assembly, shared_contacts_);
   }
@@ -476,8 +477,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       const contact::SuctionCup& cup = contacts.suction().at(holds.suction.cup);
       motion::AttachedTool tool;
       tool.mesh_P = contact::SuctionMesh(holds.suction.X_PC, cup);
-      tool.thinnest = 2 * std::min({cup.stem_radius, 0.5 * cup.cup_height,
-                                    0.5 * cup.flange_thickness});
+      tool.thinnest =
+          2 * std::min({cup.stem_radius, 0.5 * cup.cup_height, 0.5 * cup.flange_thickness});
       tools[k].push_back(std::move(tool));
     }
     log::Debug("step {}: {} holds clear the pick and the insertion", k + 1, tools[k].size());
@@ -508,7 +509,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     const Eigen::Vector3d down_P = X_rest.linear().transpose() * -table.up_W;
     double radius = 0;
     const Eigen::Vector3d centre = assembly.part(part).mesh.Bounds().center();
-    for (const Eigen::Vector3d& v : geometry.hull_vertices()) radius = std::max(radius, (v - centre).norm());
+    for (const Eigen::Vector3d& v : geometry.hull_vertices())
+      radius = std::max(radius, (v - centre).norm());
     const motion::Motion& rest_motion = motions.motions[k];
     std::size_t tried = 0;
     for (const motion::StablePlacement& placement : motion::StablePlacementsOfHull(
@@ -516,7 +518,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       if (tried == kRegraspPlacements) break;
       if (placement.stability() <= 0 || placement.normal_P.dot(down_P) > 1 - 1e-6) continue;
       ++tried;
-      const Eigen::Isometry3d X_place = PlaceAtSpot(assembly.part(part), placement.R_WP, X_rest, table);
+      const Eigen::Isometry3d X_place =
+          PlaceAtSpot(assembly.part(part), placement.R_WP, X_rest, table);
       // The turn: up, turn, down.
       const double lift = 2 * radius + motion_options.tool_reach;
       std::vector<Eigen::Isometry3d> turn = {X_rest, X_rest, X_place, X_place};
@@ -529,8 +532,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       turn_motion.static_parts = rest_motion.static_parts;
       turn_motion.path_W = turn;
       turn_motion.insertion_begin = turn.size() - 1;
-      turn_motion.validity_step = rest_motion.validity_step > 0 ? rest_motion.validity_step
-                                                                : 0.01 * assembly.Diagonal();
+      turn_motion.validity_step =
+          rest_motion.validity_step > 0 ? rest_motion.validity_step : 0.01 * assembly.Diagonal();
       const motion::PathCheck clear =
           motion::CheckMotion(assembly, turn_motion, plan.X_WP_rest, motion_options);
       if (!clear.valid) {
@@ -557,9 +560,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
       rest_after[part] = X_place;
       motion::MotionOptions from_there = motion_options;
       from_there.only_steps = {k};
-      const motion::MotionPlan again = motion::PlanMotions(assembly, sequence.order,
-                                                           sequence.removal_paths, rest_after,
-                                                           from_there);
+      const motion::MotionPlan again = motion::PlanMotions(
+          assembly, sequence.order, sequence.removal_paths, rest_after, from_there);
       if (again.motions[k].status != motion::MotionStatus::kSolved) continue;
       PlanStep step;
       StepReport report;

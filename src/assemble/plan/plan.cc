@@ -19,7 +19,8 @@ const char* ToString(PlanContact::Kind kind) {
   switch (kind) {
     case PlanContact::Kind::kNone: return "none";
     case PlanContact::Kind::kGrasp: return "grasp";
-    case PlanContact::Kind::kSuction: return "suction";
+    case PlanContact::Kind::kSuction:
+      return "suction";
     case PlanContact::Kind::kPush: return "push";
   }
   return "none";
@@ -73,8 +74,7 @@ json ContactJson(const PlanContact& c) {
     j["normals"] = {internal::ToJson(c.normals_P[0]), internal::ToJson(c.normals_P[1])};
     j["quality"] = c.quality;
     j["gripper_pose"] = internal::PoseToJson(c.X_PG);
-  } else if (c.kind == PlanContact::Kind::kSuction && !c.points_P.empty() &&
-             !c.normals_P.empty()) {
+  } else if (c.kind == PlanContact::Kind::kSuction && !c.points_P.empty() && !c.normals_P.empty()) {
     j["point"] = internal::ToJson(c.points_P[0]);
     j["normal"] = internal::ToJson(c.normals_P[0]);
     j["quality"] = c.quality;
@@ -173,7 +173,8 @@ std::string PlanToJson(const Plan& plan) {
   if (plan.gripper) j["gripper"] = GripperJson(*plan.gripper);
   if (!plan.suction.empty()) {
     j["suction_cups"] = json::array();
-    for (const contact::SuctionCup& cup : plan.suction) j["suction_cups"].push_back(SuctionJson(cup));
+    for (const contact::SuctionCup& cup : plan.suction)
+      j["suction_cups"].push_back(SuctionJson(cup));
     j["loads"] = {{"density", plan.density},
                   {"acceleration", plan.acceleration},
                   {"metres_per_unit", plan.metres_per_unit}};

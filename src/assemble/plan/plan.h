@@ -1,12 +1,10 @@
 #pragma once
 
+#include <Eigen/Geometry>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
-
-#include <optional>
 
 #include "assemble/contact/gripper.h"
 #include "assemble/contact/suction.h"
@@ -24,7 +22,7 @@ struct PlanContact {
   std::vector<Eigen::Vector3d> points_P;   ///< grasp: 2 points; suction, push: 1
   std::vector<Eigen::Vector3d> normals_P;  ///< outward surface normals at the points
   Eigen::Vector3d force_P = Eigen::Vector3d::Zero();  ///< push only: force applied at the point
-  double quality = 0;   ///< grasp: Ferrari–Canny ε; suction: 1 − utilisation; push: 0
+  double quality = 0;      ///< grasp: Ferrari–Canny ε; suction: 1 − utilisation; push: 0
   double utilisation = 0;  ///< suction only: the cup's largest utilisation along the path (≤ 1)
   std::size_t cup = 0;     ///< suction only: which of the plan's suction cups
   /// Suction only: the cup frame C in the part frame (origin at the point, z into the part).

@@ -19,9 +19,9 @@
 #include "assemble/contact/grasp.h"
 #include "assemble/contact/gripper.h"
 #include "assemble/contact/suction.h"
+#include "assemble/geometry/collision.h"
 #include "assemble/geometry/mass_properties.h"
 #include "assemble/geometry/mesh_clean.h"
-#include "assemble/geometry/collision.h"
 #include "assemble/geometry/mesh_penetration.h"
 #include "assemble/io/json_util.h"
 #include "assemble/io/mesh_reader.h"
@@ -100,7 +100,8 @@ bool StandsOnTable(const geometry::TriangleMesh& mesh, const Isometry3d& X_WP, c
     return p.x() < q.x() || (p.x() == q.x() && p.y() < q.y());
   });
   if (support.size() < 3) return false;
-  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& p, const Eigen::Vector2d& q) {
+  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& p,
+                        const Eigen::Vector2d& q) {
     return (p - o).x() * (q - o).y() - (p - o).y() * (q - o).x();
   };
   std::vector<Eigen::Vector2d> hull(2 * support.size());
@@ -176,8 +177,8 @@ double CupLoad(const contact::SuctionCup& cup, const Isometry3d& X_PC, const Vec
   const double tilt = cup.safety_factor * (moment - moment.dot(n) * n).norm();
   const double r = cup.cup_radius * metres_per_unit;
   const double lift = pull + 2 * tilt / r;
-  const double slide = cup.mu > 0 ? pull + (shear + twist / r) / cup.mu
-                                  : (shear + twist > 0 ? 1e300 : pull);
+  const double slide =
+      cup.mu > 0 ? pull + (shear + twist / r) / cup.mu : (shear + twist > 0 ? 1e300 : pull);
   return std::max(lift, slide) / cup.vacuum_force;
 }
 
@@ -385,7 +386,8 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
       ASSEMBLE_INPUT_UNLESS(turn_json.is_array() && !turn_json.empty(),
                             "{}.path must be a non-empty array", where);
       for (std::size_t i = 0; i < turn_json.size(); ++i) {
-        turn.push_back(io::internal::PoseFromJson(turn_json[i], fmt::format("{}.path[{}]", where, i)));
+        turn.push_back(
+            io::internal::PoseFromJson(turn_json[i], fmt::format("{}.path[{}]", where, i)));
       }
       turn_contact = regrasp.value("contact", json::object());
       if (part.X_WP_rest && !same(turn.front(), *part.X_WP_rest)) {
@@ -398,20 +400,23 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
       // over the support polygon (the hull of the vertices on the table, as seen from above).
       const double lowest = LowestAlong(part.mesh, X_place, up);
       if (std::abs(lowest - table) > tolerance) {
-        violation(s, -1, fmt::format("the regrasp placement is {:.4g} off the table", lowest - table));
+        violation(s, -1,
+                  fmt::format("the regrasp placement is {:.4g} off the table", lowest - table));
       }
       if (!StandsOnTable(part.mesh, X_place, up, table, tolerance)) {
-        violation(s, -1, "the regrasp placement does not stand: its centre of mass is not over "
-                         "the face it rests on");
+        violation(s, -1,
+                  "the regrasp placement does not stand: its centre of mass is not over "
+                  "the face it rests on");
       }
       start = X_place;
     }
     if (!start) {
       violation(s, 0, fmt::format("part \"{}\" has no resting pose", id));
     } else if (!same(path.front(), *start)) {
-      violation(s, 0, step.contains("regrasp")
-                          ? "the path does not start where the regrasp put the part down"
-                          : "the path does not start at the part's resting pose");
+      violation(s, 0,
+                step.contains("regrasp")
+                    ? "the path does not start where the regrasp put the part down"
+                    : "the path does not start at the part's resting pose");
     }
     if (!same(path.back(), part.X_WP)) {
       violation(s, static_cast<int>(path.size()) - 1,
@@ -429,16 +434,17 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
       auto on_surface = [&](const Vector3d& point, const char* what) {
         const double d = geometry::PointToSurfaceDistance(*part.collision, point);
         if (d > surface_tolerance) {
-          violation(s, -1, fmt::format("{} is {:.4g} from the part's surface (tolerance {:.3g})",
-                                       what, d, surface_tolerance));
+          violation(s, -1,
+                    fmt::format("{} is {:.4g} from the part's surface (tolerance {:.3g})", what, d,
+                                surface_tolerance));
         }
       };
       if (kind == "grasp") {
         const json& points = Field(contact, "points", context + ".contact");
         const json& normals = Field(contact, "normals", context + ".contact");
-        ASSEMBLE_INPUT_UNLESS(points.is_array() && points.size() == 2 && normals.is_array() &&
-                                  normals.size() == 2,
-                              "{}.contact: a grasp needs two points and two normals", context);
+        ASSEMBLE_INPUT_UNLESS(
+            points.is_array() && points.size() == 2 && normals.is_array() && normals.size() == 2,
+            "{}.contact: a grasp needs two points and two normals", context);
         contact::GraspPair pair;
         for (int c = 0; c < 2; ++c) {
           pair.points[c] = io::internal::Vector3FromJson(points[c], context + ".contact.points");
@@ -449,28 +455,32 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
         pair.width = (pair.points[1] - pair.points[0]).norm();
         if (!InCone(pair.points[1] - pair.points[0], pair.normals[0], mu) ||
             !InCone(pair.points[0] - pair.points[1], pair.normals[1], mu)) {
-          violation(s, -1, fmt::format("the grasp's closing line leaves a friction cone (μ = {:g})", mu));
+          violation(s, -1,
+                    fmt::format("the grasp's closing line leaves a friction cone (μ = {:g})", mu));
         }
         if (gripper && contact.contains("gripper_pose")) {
-          const Isometry3d X_PG =
-              io::internal::PoseFromJson(contact["gripper_pose"], context + ".contact.gripper_pose");
+          const Isometry3d X_PG = io::internal::PoseFromJson(contact["gripper_pose"],
+                                                             context + ".contact.gripper_pose");
           tool_mesh = contact::GripperMesh(pair, X_PG, *gripper);
           tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
         } else {
-          violation(s, -1, "a grasp without the plan's \"gripper\" and a \"gripper_pose\": the "
-                           "fingers cannot be checked");
+          violation(s, -1,
+                    "a grasp without the plan's \"gripper\" and a \"gripper_pose\": the "
+                    "fingers cannot be checked");
         }
       } else if (kind == "push") {
-        const Vector3d point = io::internal::Vector3FromJson(Field(contact, "point", context + ".contact"),
-                                                             context + ".contact.point");
-        const Vector3d normal = io::internal::Vector3FromJson(Field(contact, "normal", context + ".contact"),
-                                                              context + ".contact.normal");
-        const Vector3d force = io::internal::Vector3FromJson(Field(contact, "force", context + ".contact"),
-                                                             context + ".contact.force");
+        const Vector3d point = io::internal::Vector3FromJson(
+            Field(contact, "point", context + ".contact"), context + ".contact.point");
+        const Vector3d normal = io::internal::Vector3FromJson(
+            Field(contact, "normal", context + ".contact"), context + ".contact.normal");
+        const Vector3d force = io::internal::Vector3FromJson(
+            Field(contact, "force", context + ".contact"), context + ".contact.force");
         on_surface(point, "the push point");
         if (!(force.norm() > 0) || !InCone(force, normal, mu)) {
-          violation(s, -1, fmt::format("the push force is not inside the friction cone (μ = {:g}) "
-                                       "pushing inward", mu));
+          violation(s, -1,
+                    fmt::format("the push force is not inside the friction cone (μ = {:g}) "
+                                "pushing inward",
+                                mu));
         }
         if (gripper) {
           tool_mesh = contact::PusherShape(*gripper).Transformed(
@@ -486,8 +496,9 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
         const std::size_t cup_index = contact.value("cup", std::size_t{0});
         const contact::SuctionCup* cup = cup_index < cups.size() ? &cups[cup_index] : nullptr;
         if (cup == nullptr || !contact.contains("cup_pose")) {
-          violation(s, -1, "a suction hold without its cup among the plan's \"suction_cups\" and a "
-                           "\"cup_pose\": the cup cannot be checked");
+          violation(s, -1,
+                    "a suction hold without its cup among the plan's \"suction_cups\" and a "
+                    "\"cup_pose\": the cup cannot be checked");
         } else {
           const Isometry3d X_PC =
               io::internal::PoseFromJson(contact["cup_pose"], context + ".contact.cup_pose");
@@ -503,9 +514,10 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
                                         *part.collision, X_PC * Vector3d(q.x(), q.y(), 0)));
           }
           if (worst > cup->compliance + surface_tolerance) {
-            violation(s, -1, fmt::format("the suction cup does not seal: the surface lies {:.4g} "
-                                         "from the lip's plane (compliance {:.4g})",
-                                         worst, cup->compliance));
+            violation(s, -1,
+                      fmt::format("the suction cup does not seal: the surface lies {:.4g} "
+                                  "from the lip's plane (compliance {:.4g})",
+                                  worst, cup->compliance));
           }
           // The hold: the part's weight on the cup at every pose of the path.
           const geometry::MassProperties mass =
@@ -514,8 +526,9 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
           double load = 0;
           int worst_pose = 0;
           for (std::size_t i = 0; i < motion_path.size(); ++i) {
-            const double l = CupLoad(*cup, X_PC, mass.center_of_mass, mass_kg, metres_per_unit,
-                                     1 + acceleration / 9.81, motion_path[i].linear().transpose() * -up);
+            const double l =
+                CupLoad(*cup, X_PC, mass.center_of_mass, mass_kg, metres_per_unit,
+                        1 + acceleration / 9.81, motion_path[i].linear().transpose() * -up);
             if (l > load) {
               load = l;
               worst_pose = static_cast<int>(i);
@@ -547,21 +560,24 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
       // each probe measured again only once it has moved far enough to matter.
       std::map<std::size_t, geometry::PenetrationTracker> trackers;
       for (std::size_t q : statics) {
-        trackers.emplace(std::piecewise_construct, std::forward_as_tuple(q),
-                         std::forward_as_tuple(part.body, parts[q].body, tolerance + overlap(p, q)));
+        trackers.emplace(
+            std::piecewise_construct, std::forward_as_tuple(q),
+            std::forward_as_tuple(part.body, parts[q].body, tolerance + overlap(p, q)));
       }
       for (std::size_t i = 0; i + 1 < motion_path.size() || i == 0; ++i) {
         const Isometry3d& a = motion_path[i];
         const Isometry3d& b = motion_path[std::min(i + 1, motion_path.size() - 1)];
-        const double travel = (b * part.center - a * part.center).norm() + Angle(a, b) * part.radius;
+        const double travel =
+            (b * part.center - a * part.center).norm() + Angle(a, b) * part.radius;
         const int pieces = std::max(1, static_cast<int>(std::ceil(travel / interpolation_step)));
         for (int j = (i == 0 ? 0 : 1); j <= pieces; ++j) {
           const Isometry3d X = Lerp(a, b, static_cast<double>(j) / pieces);
           ++report.poses_checked;
           const int pose = static_cast<int>(j == pieces && i + 1 < motion_path.size() ? i + 1 : i);
           if (!reported_table && LowestAlong(part.mesh, X, up) < table - tolerance) {
-            violation(s, pose, fmt::format("the part goes {:.4g} below the table",
-                                           table - LowestAlong(part.mesh, X, up)));
+            violation(s, pose,
+                      fmt::format("the part goes {:.4g} below the table",
+                                  table - LowestAlong(part.mesh, X, up)));
             reported_table = true;
           }
           for (std::size_t q : statics) {
@@ -569,25 +585,25 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
               const double allowed = tolerance + overlap(p, q);
               const double depth = trackers.at(q).Depth(X, parts[q].X_WP, allowed);
               if (depth > allowed) {
-                violation(s, pose, fmt::format("the part penetrates \"{}\" by {:.4g} or more "
-                                               "(allowed {:.3g})",
-                                               parts[q].id, depth, allowed));
+                violation(s, pose,
+                          fmt::format("the part penetrates \"{}\" by {:.4g} or more "
+                                      "(allowed {:.3g})",
+                                      parts[q].id, depth, allowed));
                 reported_penetration = true;
               }
             }
             if (tool && !reported_tool) {
               geometry::CollisionRequest request;
               request.compute_contacts = false;
-              if (geometry::Collide(*tool, X, *parts[q].collision, parts[q].X_WP, request).collides) {
-                violation(s, pose, fmt::format("the {} hits \"{}\"",
-                                               ToolName(kind), parts[q].id));
+              if (geometry::Collide(*tool, X, *parts[q].collision, parts[q].X_WP, request)
+                      .collides) {
+                violation(s, pose, fmt::format("the {} hits \"{}\"", ToolName(kind), parts[q].id));
                 reported_tool = true;
               }
             }
           }
           if (tool && !reported_tool && LowestAlong(tool_mesh, X, up) < table - tolerance) {
-            violation(s, pose, fmt::format("the {} goes below the table",
-                                           ToolName(kind)));
+            violation(s, pose, fmt::format("the {} goes below the table", ToolName(kind)));
             reported_tool = true;
           }
         }

@@ -493,15 +493,29 @@ Eigen::Isometry3d PartContactModel::CupFrame(std::size_t sample) const {
 
 bool PartContactModel::SealsAt(std::size_t cup, std::size_t sample) const {
   ASSEMBLE_DEMAND(cup < cups_.size() && sample < samples_.size());
-  // The field first (a lookup is ~100 times cheaper than an exact distance), with a voxel of
-  // slack for its interpolation error, then the exact test on the mesh.
+  // The field first (a lookup is ~100 times cheaper than an exact test), with a voxel of slack
+  // for its interpolation error; then the exact test on the mesh, the points the field puts
+  // farthest from the surface first (where a leak is, so that it is found after a few tests).
   return !Memoised(seal_memo_[cup][sample], [&] {
     const geometry::SignedDistanceField& field = part_.sdf();
     const geometry::SignedDistanceField::Query sdf(field);
     const Eigen::Isometry3d X_PC = CupFrame(sample);
     const double compliance = cups_[cup].compliance;
-    if (!Seals(sdf, X_PC, seal_points_[cup], compliance + field.voxel_size())) return true;
-    return !SealsOnMesh(part_.collision_mesh(), X_PC, seal_points_[cup], compliance);
+    const std::vector<Eigen::Vector2d>& points = seal_points_[cup];
+    std::vector<std::pair<double, std::size_t>> by_deviation(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const geometry::SdfSample s =
+          sdf.Evaluate(X_PC * Eigen::Vector3d(points[i].x(), points[i].y(), 0));
+      const double deviation = s.in_band ? std::abs(s.distance) : HUGE_VAL;
+      if (deviation > compliance + field.voxel_size()) return true;
+      by_deviation[i] = {-deviation, i};
+    }
+    std::sort(by_deviation.begin(), by_deviation.end());
+    return !std::all_of(by_deviation.begin(), by_deviation.end(), [&](const auto& entry) {
+      const Eigen::Vector2d& q = points[entry.second];
+      return geometry::SurfaceWithin(part_.collision_mesh(), X_PC * Eigen::Vector3d(q.x(), q.y(), 0),
+                                     compliance);
+    });
   });
 }
 

@@ -174,6 +174,11 @@ bool Seals(const geometry::SignedDistanceField::Query& sdf, const Eigen::Isometr
 bool SealsOnMesh(const geometry::CollisionMesh& mesh, const Eigen::Isometry3d& X_PC,
                  const std::vector<Eigen::Vector2d>& test_points, double compliance,
                  double* worst) {
+  if (worst == nullptr) {
+    return std::all_of(test_points.begin(), test_points.end(), [&](const Eigen::Vector2d& q) {
+      return geometry::SurfaceWithin(mesh, X_PC * Eigen::Vector3d(q.x(), q.y(), 0), compliance);
+    });
+  }
   double largest = 0;
   for (const Eigen::Vector2d& q : test_points) {
     const double deviation =

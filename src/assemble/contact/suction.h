@@ -129,7 +129,9 @@ std::vector<Eigen::Vector2d> SealTestPoints(const SuctionCup& cup);
 bool Seals(const geometry::SignedDistanceField::Query& sdf, const Eigen::Isometry3d& X_PC,
            const std::vector<Eigen::Vector2d>& test_points, double compliance,
            double* worst = nullptr);
-/// The same test on the exact distance to the mesh (FCL): the definition of a seal.
+/// The same test on the exact distance to the mesh (FCL): the definition of a seal. Without
+/// `worst`, each point's test is geometry::SurfaceWithin (a sphere of the compliance's radius
+/// meets the surface), which answers the same and stops at the first point that fails.
 bool SealsOnMesh(const geometry::CollisionMesh& mesh, const Eigen::Isometry3d& X_PC,
                  const std::vector<Eigen::Vector2d>& test_points, double compliance,
                  double* worst = nullptr);

@@ -111,6 +111,16 @@ double PointToSurfaceDistance(const CollisionMesh& mesh, const Eigen::Vector3d& 
   return std::max(0.0, result.min_distance) + radius;
 }
 
+bool SurfaceWithin(const CollisionMesh& mesh, const Eigen::Vector3d& p_M, double radius) {
+  if (mesh.num_faces() == 0) return false;
+  const fcl::Sphered sphere(radius);
+  fcl::CollisionRequestd request(1, false);
+  fcl::CollisionResultd result;
+  fcl::collide(&sphere, ToFcl(Eigen::Isometry3d(Eigen::Translation3d(p_M))), mesh.impl().bvh.get(),
+               fcl::Transform3d::Identity(), request, result);
+  return result.isCollision();
+}
+
 bool OneContainsTheOther(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
                          const CollisionMesh& b, const Eigen::Isometry3d& X_WB) {
   if (a.num_faces() == 0 || b.num_faces() == 0) return false;

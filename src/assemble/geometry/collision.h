@@ -68,6 +68,9 @@ DistanceResult Distance(const CollisionMesh& a, const Eigen::Isometry3d& X_WA,
 
 /// Unsigned distance from a point (in the mesh's frame) to the mesh's surface.
 double PointToSurfaceDistance(const CollisionMesh& mesh, const Eigen::Vector3d& p_M);
+/// Whether the mesh's surface comes within `radius` (> 0) of a point (mesh frame): a sphere's
+/// collision test, which stops at the first triangle it meets (cheaper than the distance).
+bool SurfaceWithin(const CollisionMesh& mesh, const Eigen::Vector3d& p_M, double radius);
 
 /// True when a point of A (at X_WA) lies inside closed B (at X_WB) or vice versa, checked at one
 /// vertex each with the generalised winding number: the case where the surfaces do not cross.

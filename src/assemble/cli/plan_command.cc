@@ -104,6 +104,8 @@ Runner AddPlanCommand(CLI::App& app) {
                              : std::filesystem::path(args->outdir);
     // Fail on a missing three.js now, not after minutes of planning.
     plan::FindThreeJs();
+    // The tool and gripper files too: a bad one is the only thing printed.
+    const contact::ContactOptions contact_options = ToContactOptions(args->contact, args->seed);
     InstallInterruptHandler();
     std::printf("seed       %llu\n", static_cast<unsigned long long>(args->seed));
     std::printf("assembly   %s, %zu parts, units %s\n", assembly.name().c_str(), assembly.num_parts(),
@@ -113,7 +115,7 @@ Runner AddPlanCommand(CLI::App& app) {
     plan::PipelineOptions options;
     options.seed = args->seed;
     // The gripper file's mu stands unless --mu is given (it used to be overwritten by 0.2).
-    options.contact = ToContactOptions(args->contact, args->seed);
+    options.contact = contact_options;
     options.motion.time_budget_s = args->motion_time;
     options.resting.holder_fallback = args->holders;
     disassembly::PlannerOptions planner;

@@ -33,6 +33,19 @@ const char* ToString(ContactStatus status) {
   return "none";
 }
 
+namespace internal {
+
+// The motion-dependent part of a query, prepared once per Solve.
+struct MotionContext {
+  std::vector<Eigen::Isometry3d> poses;  // densified, X_WP
+  std::vector<Obstacle> obstacles;
+  std::vector<Eigen::AlignedBox3d> obstacle_boxes_W;
+  std::optional<double> table_height;
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+};
+
+}  // namespace internal
+
 namespace {
 
 constexpr std::uint8_t kUnknown = 0;
@@ -49,14 +62,7 @@ enum class Verdict : std::uint8_t {
   kNoSeal
 };
 
-// The motion-dependent part of a query, prepared once per Plan.
-struct MotionContext {
-  std::vector<Eigen::Isometry3d> poses;  // densified, X_WP
-  std::vector<Obstacle> obstacles;
-  std::vector<Eigen::AlignedBox3d> obstacle_boxes_W;
-  std::optional<double> table_height;
-  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-};
+using internal::MotionContext;
 
 // One solid of a tool (gripper or pusher), rigidly attached to the part: a shape in its own
 // frame (its mesh for the table test, its collision mesh) at X_PS.
@@ -648,9 +654,85 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   const Gripper& g = gripper_;
   ContactResult result;
 
+  const internal::MotionContext motion = PrepareMotion(query, model, &result);
+
+  // A motion that takes the part itself through the table cannot be carried out by any contact
+  // (the removal level does not know the table). Its lowest point is a hull vertex.
+  if (motion.table_height) {
+    double deepest = 0;
+    for (const Eigen::Isometry3d& X_WP : motion.poses) {
+      for (const Eigen::Vector3d& v : model.hull_vertices()) {
+        deepest = std::max(deepest, *motion.table_height - motion.up.dot(X_WP * v));
+      }
+    }
+    if (deepest > 5 * g.standoff) {
+      result.reason =
+          fmt::format("the motion takes the part itself {:.3g} below the table", deepest);
+      ContactReport report;
+      report.best = result;
+      report.push = result;
+      return report;
+    }
+  }
+
+  // ---- Grasps: pairs by ε, each pair's approaches from the highest palm down. ----
+  ContactReport report;
+  std::string grasp_reason;
+  report.grasps = SolveGrasps(query, model, motion, max_grasps, &result, &grasp_reason);
+  if (!report.grasps.empty()) {
+    report.best = report.grasps.front();
+    if (stages == Stages::kFirst) return report;
+  }
+  // ---- Suction: every cup. ----
+  std::string suction_reason;
+  report.suction = SolveSuctionCups(query, model, motion, &result, &suction_reason);
+  if (report.suction.status == ContactStatus::kNone) {
+    report.suction.reason = "no suction: " + suction_reason;
+  }
+  const bool held = !report.grasps.empty() || report.suction.status == ContactStatus::kSuction;
+  if (report.grasps.empty() && report.suction.status == ContactStatus::kSuction) {
+    report.best = report.suction;
+  }
+  const std::string hold_reason = "no grasp: " + grasp_reason + "; no suction: " + suction_reason;
+  // Reports of the push stage go to report.push; with no hold it is also the best contact.
+  const auto finish = [&](ContactResult push, const std::string& push_reason) {
+    if (push.status == ContactStatus::kNone) {
+      push.reason = held ? "no push: " + push_reason : hold_reason + "; no push: " + push_reason;
+    }
+    report.push = push;
+    if (!held) report.best = std::move(push);
+    return report;
+  };
+  if (held && stages != Stages::kEverything) {
+    report.push = result;
+    report.push.reason = "no push asked for (a hold was found)";
+    return report;
+  }
+  if (!options_.use_gripper || !options_.allow_push || query.holds_only || !query.jumps.empty()) {
+    if (!held) {
+      result.reason = hold_reason;
+      report.best = result;
+    }
+    report.push = result;
+    report.push.reason = !options_.use_gripper  ? "the cell has no gripper to push with"
+                         : !options_.allow_push ? "pushes are disabled"
+                                                : "no push asked for (a holds-only query, or a "
+                                                  "motion in pieces)";
+    return report;
+  }
+
+  std::string push_reason;
+  const ContactResult push = SolvePush(query, model, motion, result, &push_reason);
+  return finish(push, push_reason);
+}
+
+internal::MotionContext ContactPlanner::PrepareMotion(const ContactQuery& query,
+                                                      const PartContactModel& model,
+                                                      ContactResult* result) const {
+  const Gripper& g = gripper_;
   // The motion, densified for the largest tool: every gripper point lies within the part's
   // origin radius plus the gripper's reach (finger length, palm, opening).
-  MotionContext motion;
+  internal::MotionContext motion;
   motion.obstacles = query.obstacles;
   for (const Obstacle& o : query.obstacles) {
     motion.obstacle_boxes_W.push_back(geometry::TransformedBox(o.mesh->mesh().Bounds(), o.X_WO));
@@ -672,29 +754,23 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
         static_cast<double>(motion.poses.size()) / static_cast<double>(options_.max_motion_poses);
     motion.poses = DensifyMotion(query.motion_W, step, reach, query.jumps);
   }
-  result.motion_poses = motion.poses.size();
-  result.motion_step = step;
+  result->motion_poses = motion.poses.size();
+  result->motion_step = step;
+  return motion;
+
+}
+
+// The grasp stage of Solve: up to `max_grasps` feasible grasps (distinct pairs) in ranking
+// order; `result` gets the grasp counters, `reason` why there is none.
+std::vector<ContactResult> ContactPlanner::SolveGrasps(const ContactQuery& query,
+                                                      const PartContactModel& model,
+                                                      const internal::MotionContext& motion,
+                                                      std::size_t max_grasps,
+                                                      ContactResult* counters,
+                                                      std::string* reason) const {
+  const Gripper& g = gripper_;
+  ContactResult& result = *counters;
   const Eigen::Isometry3d& X_WP0 = query.motion_W.front();
-
-  // A motion that takes the part itself through the table cannot be carried out by any contact
-  // (the removal level does not know the table). Its lowest point is a hull vertex.
-  if (motion.table_height) {
-    double deepest = 0;
-    for (const Eigen::Isometry3d& X_WP : motion.poses) {
-      for (const Eigen::Vector3d& v : model.hull_vertices()) {
-        deepest = std::max(deepest, *motion.table_height - motion.up.dot(X_WP * v));
-      }
-    }
-    if (deepest > 5 * g.standoff) {
-      result.reason =
-          fmt::format("the motion takes the part itself {:.3g} below the table", deepest);
-      ContactReport report;
-      report.best = result;
-      report.push = result;
-      return report;
-    }
-  }
-
   // ---- Grasps: pairs by ε, each pair's approaches from the highest palm down. ----
   // The pairs are taken from the model's ranking as the candidates are needed (RankedPair: the
   // exact ε only of pairs reached).
@@ -800,7 +876,7 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
     result.grasps_hit_start += v == Verdict::kHitsStart;
     result.grasps_hit_motion += v == Verdict::kHitsMotion;
   }
-  ContactReport report;
+  std::vector<ContactResult> grasps_found;
   for (std::size_t c : grasps) {
     const auto [i, k] = candidates[c];
     const GraspPair& pair = *pairs[i];
@@ -818,13 +894,9 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
     grasp.approach_W = grasp.X_WG.linear().col(2);
     grasp.width = pair.width;
     grasp.quality = pair.epsilon;
-    report.grasps.push_back(std::move(grasp));
+    grasps_found.push_back(std::move(grasp));
   }
-  if (!report.grasps.empty()) {
-    report.best = report.grasps.front();
-    if (stages == Stages::kFirst) return report;
-  }
-  const std::string grasp_reason =
+  *reason =
       !options_.use_gripper ? "the cell has no gripper"
       : pairs.empty()       ? "no antipodal pair within the opening"
                             : fmt::format(
@@ -833,11 +905,19 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
                                         "{} later)",
                                   result.grasps_tried, result.grasps_hit_part, result.grasps_hit_table,
                                   result.grasps_hit_start, result.grasps_hit_motion);
-  // ---- Suction: surface samples by the cup's utilisation, then the seal and collisions. ----
-  // Every cup of the cell; the hold of least utilisation wins (ties: the first cup). The counts
-  // add up over the cups.
-  std::string suction_reason = suction_.empty() ? "the cell has no suction cup" : "";
-  report.suction = result;
+  return grasps_found;
+}
+
+// The suction stage of Solve: the hold of least utilisation over every cup (ties: the first
+// cup); the counts add up over the cups, into `result` too; `reason` says why there is none.
+ContactResult ContactPlanner::SolveSuctionCups(const ContactQuery& query,
+                                               const PartContactModel& model,
+                                               const internal::MotionContext& motion,
+                                               ContactResult* counters, std::string* reason) const {
+  ContactResult& result = *counters;  // its suction counts are 0 until the end
+  std::string& suction_reason = *reason;
+  suction_reason = suction_.empty() ? "the cell has no suction cup" : "";
+  ContactResult best = result;
   ContactResult counts = result;
   for (std::size_t c = 0; c < suction_.size(); ++c) {
     const Shapes::Cup& shapes = shapes_->cups[c];
@@ -845,70 +925,50 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
     for (std::size_t k = 0; k < shapes.shapes.size(); ++k) {
       tool.solids_C.push_back({&shapes.shapes[k], shapes.meshes[k].get(), shapes.X_CS[k]});
     }
-    std::string reason;
+    std::string cup_reason;
     const ContactResult held =
-        SolveSuction(query, model, motion, tool, options_, metres_per_unit_, result, &reason);
+        SolveSuction(query, model, motion, tool, options_, metres_per_unit_, result, &cup_reason);
     counts.suction_candidates += held.suction_candidates;
     counts.suction_tried += held.suction_tried;
     counts.suction_no_seal += held.suction_no_seal;
     counts.suction_rejected += held.suction_rejected;
     if (held.status == ContactStatus::kSuction &&
-        (report.suction.status != ContactStatus::kSuction ||
-         held.utilisation < report.suction.utilisation)) {
-      report.suction = held;
+        (best.status != ContactStatus::kSuction ||
+         held.utilisation < best.utilisation)) {
+      best = held;
     }
-    if (suction_.size() > 1)
-      reason = fmt::format("cup {} (radius {:.3g}): {}", c, suction_[c].cup_radius, reason);
-    suction_reason += (c == 0 ? "" : "; ") + reason;
+    if (suction_.size() > 1) {
+      cup_reason = fmt::format("cup {} (radius {:.3g}): {}", c, suction_[c].cup_radius, cup_reason);
+    }
+    suction_reason += (c == 0 ? "" : "; ") + cup_reason;
   }
   result.suction_candidates = counts.suction_candidates;
   result.suction_tried = counts.suction_tried;
   result.suction_no_seal = counts.suction_no_seal;
   result.suction_rejected = counts.suction_rejected;
-  report.suction.suction_candidates = counts.suction_candidates;
-  report.suction.suction_tried = counts.suction_tried;
-  report.suction.suction_no_seal = counts.suction_no_seal;
-  report.suction.suction_rejected = counts.suction_rejected;
-  if (report.suction.status == ContactStatus::kNone) {
-    report.suction.reason = "no suction: " + suction_reason;
-  }
-  const bool held = !report.grasps.empty() || report.suction.status == ContactStatus::kSuction;
-  if (report.grasps.empty() && report.suction.status == ContactStatus::kSuction) {
-    report.best = report.suction;
-  }
-  const std::string hold_reason = "no grasp: " + grasp_reason + "; no suction: " + suction_reason;
-  // Reports of the push stage go to report.push; with no hold it is also the best contact.
-  const auto finish = [&](ContactResult push, const std::string& push_reason) {
-    if (push.status == ContactStatus::kNone) {
-      push.reason = held ? "no push: " + push_reason : hold_reason + "; no push: " + push_reason;
-    }
-    report.push = push;
-    if (!held) report.best = std::move(push);
-    return report;
-  };
-  if (held && stages != Stages::kEverything) {
-    report.push = result;
-    report.push.reason = "no push asked for (a hold was found)";
-    return report;
-  }
-  if (!options_.use_gripper || !options_.allow_push || query.holds_only || !query.jumps.empty()) {
-    if (!held) {
-      result.reason = hold_reason;
-      report.best = result;
-    }
-    report.push = result;
-    report.push.reason = !options_.use_gripper  ? "the cell has no gripper to push with"
-                         : !options_.allow_push ? "pushes are disabled"
-                                                : "no push asked for (a holds-only query, or a "
-                                                  "motion in pieces)";
-    return report;
-  }
+  best.suction_candidates = counts.suction_candidates;
+  best.suction_tried = counts.suction_tried;
+  best.suction_no_seal = counts.suction_no_seal;
+  best.suction_rejected = counts.suction_rejected;
+  return best;
+}
 
+// The push stage of Solve: every sample solved, then the best within the residual,
+// collision-checked; `counters` the counts so far; `reason` why there is none.
+ContactResult ContactPlanner::SolvePush(const ContactQuery& query, const PartContactModel& model,
+                                        const internal::MotionContext& motion,
+                                        const ContactResult& counters, std::string* reason) const {
+  const Gripper& g = gripper_;
+  ContactResult result = counters;
+  const Eigen::Isometry3d& X_WP0 = query.motion_W.front();
   // ---- Push: every sample solved, then the best within the residual, collision-checked. ----
   const std::optional<Wrench> wrench =
       RequiredWrench(query.motion_W, model.mass(), model.frame().center_of_mass, model.inertia(),
                      model.frame().characteristic_length);
-  if (!wrench) return finish(result, "the motion does not move the part");
+  if (!wrench) {
+    *reason = "the motion does not move the part";
+    return result;
+  }
   const geometry::SurfaceSamples& samples = model.samples();
   std::vector<PushSolution> solutions(samples.size());
   tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t s) {
@@ -955,7 +1015,8 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
     result.force_P = solutions[s].force;
     result.force_W = X_WP0.linear() * solutions[s].force;
     result.quality = solutions[s].residual;
-    return finish(result, "");
+    *reason = "";
+    return result;
   }
   const double best_residual =
       solutions.empty() ? 1.0
@@ -971,7 +1032,8 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
                           "every push point within the residual collides along the motion ({} "
                           "tried)",
                           result.pushes_tried);
-  return finish(result, push_reason);
+  *reason = push_reason;
+  return result;
 }
 
 }  // namespace assemble::contact

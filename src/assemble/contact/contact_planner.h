@@ -26,6 +26,10 @@
 /// motion. When no hold survives, one push point from the friction-cone problem (1) of the paper.
 namespace assemble::contact {
 
+namespace internal {
+struct MotionContext;  // a query's motion, densified, with its obstacles (contact_planner.cc)
+}  // namespace internal
+
 struct ContactOptions {
   /// The cell's tools: the two-finger gripper (and the pusher, which is one of its fingers) when
   /// use_gripper, and the suction cups of `suction` (a cup changer's: each step uses one).
@@ -289,6 +293,19 @@ class ContactPlanner {
  private:
   enum class Stages { kFirst, kEachHold, kEverything };
   ContactReport Solve(const ContactQuery& query, std::size_t max_grasps, Stages stages) const;
+  // Solve's stages (contact_planner.cc says what each does).
+  internal::MotionContext PrepareMotion(const ContactQuery& query, const PartContactModel& model,
+                                        ContactResult* result) const;
+  std::vector<ContactResult> SolveGrasps(const ContactQuery& query, const PartContactModel& model,
+                                         const internal::MotionContext& motion,
+                                         std::size_t max_grasps, ContactResult* counters,
+                                         std::string* reason) const;
+  ContactResult SolveSuctionCups(const ContactQuery& query, const PartContactModel& model,
+                                 const internal::MotionContext& motion, ContactResult* counters,
+                                 std::string* reason) const;
+  ContactResult SolvePush(const ContactQuery& query, const PartContactModel& model,
+                          const internal::MotionContext& motion, const ContactResult& counters,
+                          std::string* reason) const;
   struct Slot;
   struct Shapes;
   ContactOptions options_;

@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -13,7 +14,6 @@
 #include "assemble/common/timer.h"
 #include "assemble/contact/grasp.h"
 #include "assemble/disassembly/contact_check.h"
-#include "assemble/geometry/collision.h"
 #include "assemble/motion/path_check.h"
 
 namespace assemble::plan {
@@ -152,6 +152,146 @@ void ChooseTools(const geometry::Assembly& assembly, const contact::ContactPlann
       plan->steps[k].contact = ToPlanContact(chosen, contacts);
     }
     pick = from[k][pick];
+  }
+}
+
+// What the stages after the motion level share.
+struct StageContext {
+  const geometry::Assembly& assembly;
+  const SequenceResult& sequence;
+  const contact::ContactPlanner& contacts;
+  const motion::Table& table;
+  const motion::MotionOptions& motion_options;
+};
+
+// RunPipeline's contact stage for one step: its motion `m` and the best contact along it.
+using SolveStep =
+    std::function<void(std::size_t k, const motion::Motion& m, PlanStep& step, StepReport& report)>;
+
+// A report's grasps, then its suction hold, as tools RRT-Connect keeps clear with the part.
+std::vector<motion::AttachedTool> HoldsAsTools(const contact::ContactPlanner& contacts,
+                                               const contact::ContactReport& holds) {
+  std::vector<motion::AttachedTool> tools;
+  const contact::Gripper& g = contacts.gripper();
+  for (const contact::ContactResult& grasp : holds.grasps) {
+    const contact::GraspPair pair = contact::GraspPairOf(grasp);
+    motion::AttachedTool tool;
+    tool.mesh_P = contact::GripperMesh(pair, grasp.X_PG, g);
+    tool.thinnest = std::numeric_limits<double>::infinity();
+    for (const contact::ToolBox& box : contact::GripperBoxes(pair, grasp.X_PG, g)) {
+      tool.thinnest = std::min(tool.thinnest, box.size.minCoeff());
+    }
+    tools.push_back(std::move(tool));
+  }
+  if (holds.suction.status == contact::ContactStatus::kSuction) {
+    const contact::SuctionCup& cup = contacts.suction().at(holds.suction.cup);
+    motion::AttachedTool tool;
+    tool.mesh_P = contact::SuctionMesh(holds.suction.X_PC, cup);
+    tool.thinnest =
+        2 * std::min({cup.stem_radius, 0.5 * cup.cup_height, 0.5 * cup.flange_thickness});
+    tools.push_back(std::move(tool));
+  }
+  return tools;
+}
+
+// A regrasp's turn for step k: from the resting pose X_rest up by the part's size (`radius`)
+// plus the tool's reach, turned to X_place's orientation, down onto X_place; checked against the
+// resting parts and the table (motion::CheckMotion), then given a hold by the contact level.
+// Returns the turn and its hold, or nullopt (with a debug line saying why).
+std::optional<std::pair<std::vector<Eigen::Isometry3d>, contact::ContactResult>> RegraspTurn(
+    const StageContext& c, std::size_t k, const Eigen::Isometry3d& X_rest,
+    const Eigen::Isometry3d& X_place, double radius, const motion::Motion& rest_motion,
+    const std::vector<Eigen::Isometry3d>& X_WP_rest) {
+  const std::size_t part = c.sequence.order[k];
+  const double lift = 2 * radius + c.motion_options.tool_reach;
+  std::vector<Eigen::Isometry3d> turn = {X_rest, X_rest, X_place, X_place};
+  turn[1].translation() += lift * c.table.up_W;
+  turn[2].translation() += lift * c.table.up_W;
+  motion::Motion turn_motion;
+  turn_motion.part = part;
+  turn_motion.status = motion::MotionStatus::kSolved;
+  turn_motion.resting_parts = rest_motion.resting_parts;
+  turn_motion.static_parts = rest_motion.static_parts;
+  turn_motion.path_W = turn;
+  turn_motion.insertion_begin = turn.size() - 1;
+  turn_motion.validity_step = rest_motion.validity_step > 0 ? rest_motion.validity_step
+                                                            : 0.01 * c.assembly.Diagonal();
+  const motion::PathCheck clear =
+      motion::CheckMotion(c.assembly, turn_motion, X_WP_rest, c.motion_options);
+  if (!clear.valid) {
+    log::Debug("step {}: regrasp placement at ({}): the turn is not free: {}", k + 1,
+               fmt::join(X_place.translation(), ", "), clear.message);
+    return std::nullopt;
+  }
+  contact::ContactQuery query;
+  query.part = &c.assembly.geometry(part);
+  query.motion_W = turn;
+  query.holds_only = true;
+  for (std::size_t q : rest_motion.resting_parts) {
+    query.obstacles.push_back({&c.assembly.geometry(q).collision_mesh(), X_WP_rest[q]});
+  }
+  query.table_height = c.table.height;
+  query.up = c.table.up_W;
+  contact::ContactResult hold = c.contacts.Plan(query);
+  if (hold.status == contact::ContactStatus::kNone) {
+    log::Debug("step {}: regrasp placement at ({}): no hold for the turn: {}", k + 1,
+               fmt::join(X_place.translation(), ", "), hold.reason);
+    return std::nullopt;
+  }
+  return std::make_pair(std::move(turn), std::move(hold));
+}
+
+// The regrasp stage of RunPipeline for `steps` (those still without a contact): each part is
+// turned at its resting spot onto another stable hull face (most stable first, at most
+// kRegraspPlacements) with a hold for the turn (RegraspTurn), released, and its motion planned
+// again from there; the first placement whose motion gets a contact is kept, the step then
+// carrying PlanStep::regrasp.
+void RegraspWhereNeeded(const StageContext& c, const motion::MotionPlan& motions,
+                        const std::vector<std::size_t>& steps, const SolveStep& solve_step,
+                        Plan* plan, std::vector<StepReport>* reports) {
+  constexpr std::size_t kRegraspPlacements = 4;
+  for (std::size_t k : steps) {
+    const std::size_t part = c.sequence.order[k];
+    const geometry::PartGeometry& geometry = c.assembly.geometry(part);
+    const Eigen::Isometry3d X_rest = plan->X_WP_rest[part];
+    const Eigen::Vector3d down_P = X_rest.linear().transpose() * -c.table.up_W;
+    double radius = 0;
+    const Eigen::Vector3d centre = c.assembly.part(part).mesh.Bounds().center();
+    for (const Eigen::Vector3d& v : geometry.hull_vertices()) {
+      radius = std::max(radius, (v - centre).norm());
+    }
+    std::size_t tried = 0;
+    for (const motion::StablePlacement& placement : motion::StablePlacementsOfHull(
+             geometry.convex_hull(), geometry.mass_properties().center_of_mass, c.table.up_W)) {
+      if (tried == kRegraspPlacements) break;
+      if (placement.stability() <= 0 || placement.normal_P.dot(down_P) > 1 - 1e-6) continue;
+      ++tried;
+      const Eigen::Isometry3d X_place =
+          PlaceAtSpot(c.assembly.part(part), placement.R_WP, X_rest, c.table);
+      const auto turn = RegraspTurn(c, k, X_rest, X_place, radius, motions.motions[k],
+                                    plan->X_WP_rest);
+      if (!turn) continue;
+      std::vector<Eigen::Isometry3d> rest_after = plan->X_WP_rest;
+      rest_after[part] = X_place;
+      motion::MotionOptions from_there = c.motion_options;
+      from_there.only_steps = {k};
+      const motion::MotionPlan again = motion::PlanMotions(
+          c.assembly, c.sequence.order, c.sequence.removal_paths, rest_after, from_there);
+      if (again.motions[k].status != motion::MotionStatus::kSolved) continue;
+      PlanStep step;
+      StepReport report;
+      solve_step(k, again.motions[k], step, report);
+      if (report.contact_status == contact::ContactStatus::kNone) {
+        log::Debug("step {}: regrasp placement {}: no contact from there: {}", k + 1, tried,
+                   report.contact_reason);
+        continue;
+      }
+      step.regrasp = PlanRegrasp{X_place, turn->first, ToPlanContact(turn->second, c.contacts)};
+      report.rrt_ms += (*reports)[k].rrt_ms;
+      plan->steps[k] = std::move(step);
+      (*reports)[k] = std::move(report);
+      break;
+    }
   }
 }
 
@@ -352,8 +492,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   const std::size_t n = sequence.order.size();
   plan.steps.resize(n);
   result.steps.resize(n);
-  const auto solve_step = [&](std::size_t k, const motion::Motion& m, PlanStep& step,
-                              StepReport& report) {
+  const SolveStep solve_step = [&](std::size_t k, const motion::Motion& m, PlanStep& step,
+                                   StepReport& report) {
     step.part = sequence.order[k];
     step.statics.assign(sequence.order.begin(), sequence.order.begin() + static_cast<long>(k));
     report.motion_status = m.status;
@@ -462,25 +602,7 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     for (std::size_t q : motions.motions[k].resting_parts) {
       query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), plan.X_WP_rest[q]});
     }
-    const contact::ContactReport holds = contacts.Report(query, kToolCandidates);
-    for (const contact::ContactResult& grasp : holds.grasps) {
-      const contact::GraspPair pair = contact::GraspPairOf(grasp);
-      motion::AttachedTool tool;
-      tool.mesh_P = contact::GripperMesh(pair, grasp.X_PG, g);
-      tool.thinnest = std::numeric_limits<double>::infinity();
-      for (const contact::ToolBox& box : contact::GripperBoxes(pair, grasp.X_PG, g)) {
-        tool.thinnest = std::min(tool.thinnest, box.size.minCoeff());
-      }
-      tools[k].push_back(std::move(tool));
-    }
-    if (holds.suction.status == contact::ContactStatus::kSuction) {
-      const contact::SuctionCup& cup = contacts.suction().at(holds.suction.cup);
-      motion::AttachedTool tool;
-      tool.mesh_P = contact::SuctionMesh(holds.suction.X_PC, cup);
-      tool.thinnest =
-          2 * std::min({cup.stem_radius, 0.5 * cup.cup_height, 0.5 * cup.flange_thickness});
-      tools[k].push_back(std::move(tool));
-    }
+    tools[k] = HoldsAsTools(contacts, contacts.Report(query, kToolCandidates));
     log::Debug("step {}: {} holds clear the pick and the insertion", k + 1, tools[k].size());
   });
   plan.times.contact_ms += clock.ElapsedMs();
@@ -495,89 +617,10 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     }
     plan_again(held, steps, fmt::format("hold {} attached", c + 1));
   }
-  // Steps still without a contact: a regrasp. The part is picked up where it rests, turned onto
-  // another stable hull face at the same spot (lifted by its own size plus the tool's reach,
-  // turned, lowered), released, and picked up again for its motion planned from there; the first
-  // placement (most stable first, at most kRegraspPlacements) for which some hold carries the
-  // turn and some hold the motion from there is kept.
-  constexpr std::size_t kRegraspPlacements = 4;
+  // Steps still without a contact: a regrasp (RegraspWhereNeeded).
   clock.Restart();
-  for (std::size_t k : without_contact(all_steps)) {
-    const std::size_t part = sequence.order[k];
-    const geometry::PartGeometry& geometry = assembly.geometry(part);
-    const Eigen::Isometry3d X_rest = plan.X_WP_rest[part];
-    const Eigen::Vector3d down_P = X_rest.linear().transpose() * -table.up_W;
-    double radius = 0;
-    const Eigen::Vector3d centre = assembly.part(part).mesh.Bounds().center();
-    for (const Eigen::Vector3d& v : geometry.hull_vertices())
-      radius = std::max(radius, (v - centre).norm());
-    const motion::Motion& rest_motion = motions.motions[k];
-    std::size_t tried = 0;
-    for (const motion::StablePlacement& placement : motion::StablePlacementsOfHull(
-             geometry.convex_hull(), geometry.mass_properties().center_of_mass, table.up_W)) {
-      if (tried == kRegraspPlacements) break;
-      if (placement.stability() <= 0 || placement.normal_P.dot(down_P) > 1 - 1e-6) continue;
-      ++tried;
-      const Eigen::Isometry3d X_place =
-          PlaceAtSpot(assembly.part(part), placement.R_WP, X_rest, table);
-      // The turn: up, turn, down.
-      const double lift = 2 * radius + motion_options.tool_reach;
-      std::vector<Eigen::Isometry3d> turn = {X_rest, X_rest, X_place, X_place};
-      turn[1].translation() += lift * table.up_W;
-      turn[2].translation() += lift * table.up_W;
-      motion::Motion turn_motion;
-      turn_motion.part = part;
-      turn_motion.status = motion::MotionStatus::kSolved;
-      turn_motion.resting_parts = rest_motion.resting_parts;
-      turn_motion.static_parts = rest_motion.static_parts;
-      turn_motion.path_W = turn;
-      turn_motion.insertion_begin = turn.size() - 1;
-      turn_motion.validity_step =
-          rest_motion.validity_step > 0 ? rest_motion.validity_step : 0.01 * assembly.Diagonal();
-      const motion::PathCheck clear =
-          motion::CheckMotion(assembly, turn_motion, plan.X_WP_rest, motion_options);
-      if (!clear.valid) {
-        log::Debug("step {}: regrasp placement {} at ({}): the turn is not free: {}", k + 1, tried,
-                   fmt::join(X_place.translation(), ", "), clear.message);
-        continue;
-      }
-      contact::ContactQuery query;
-      query.part = &geometry;
-      query.motion_W = turn;
-      query.holds_only = true;
-      for (std::size_t q : rest_motion.resting_parts) {
-        query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), plan.X_WP_rest[q]});
-      }
-      query.table_height = table.height;
-      query.up = table.up_W;
-      const contact::ContactResult first = contacts.Plan(query);
-      if (first.status == contact::ContactStatus::kNone) {
-        log::Debug("step {}: regrasp placement {}: no hold for the turn: {}", k + 1, tried,
-                   first.reason);
-        continue;
-      }
-      std::vector<Eigen::Isometry3d> rest_after = plan.X_WP_rest;
-      rest_after[part] = X_place;
-      motion::MotionOptions from_there = motion_options;
-      from_there.only_steps = {k};
-      const motion::MotionPlan again = motion::PlanMotions(
-          assembly, sequence.order, sequence.removal_paths, rest_after, from_there);
-      if (again.motions[k].status != motion::MotionStatus::kSolved) continue;
-      PlanStep step;
-      StepReport report;
-      solve_step(k, again.motions[k], step, report);
-      if (report.contact_status == contact::ContactStatus::kNone) {
-        log::Debug("step {}: regrasp placement {}: no contact from there: {}", k + 1, tried,
-                   report.contact_reason);
-        continue;
-      }
-      step.regrasp = PlanRegrasp{X_place, turn, ToPlanContact(first, contacts)};
-      report.rrt_ms += result.steps[k].rrt_ms;
-      plan.steps[k] = std::move(step);
-      result.steps[k] = std::move(report);
-      break;
-    }
-  }
+  RegraspWhereNeeded({assembly, sequence, contacts, table, motion_options}, motions,
+                     without_contact(all_steps), solve_step, &plan, &result.steps);
   plan.times.contact_ms += clock.ElapsedMs();
 
   ChooseTools(assembly, contacts, &plan, &result.steps);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -182,6 +183,120 @@ double CupLoad(const contact::SuctionCup& cup, const Isometry3d& X_PC, const Vec
   return std::max(lift, slide) / cup.vacuum_force;
 }
 
+// What a suction hold was chosen for: the parts' density (kg/m³), the allowed acceleration
+// (m/s²) and metres per length unit ("loads").
+struct CupLoads {
+  double density = 0, acceleration = 0, metres_per_unit = 1;
+};
+
+// The checks of a suction contact (`contact`, JSON at `context`) of `part` along `path`: its
+// centre on the surface, the cup pose at it facing the surface, the seal (every seal test point
+// within the compliance of the mesh, exact distances), the weight within the rated force at
+// every pose, the cup clear of the part itself. Violations go to `report(pose, what)`. Returns
+// the cup's solids in the part frame, for the checks along the path; empty when the cup is not
+// in the plan.
+geometry::TriangleMesh CheckSuctionHold(const json& contact, const std::string& context,
+                                        const VerifyPart& part,
+                                        const std::vector<contact::SuctionCup>& cups,
+                                        const CupLoads& loads, const std::vector<Isometry3d>& path,
+                                        const Vector3d& up, double surface_tolerance,
+                                        const std::function<void(int, std::string)>& report) {
+  const Vector3d point =
+      io::internal::Vector3FromJson(Field(contact, "point", context), context + ".point");
+  const Vector3d normal =
+      io::internal::Vector3FromJson(Field(contact, "normal", context), context + ".normal");
+  const double off = geometry::PointToSurfaceDistance(*part.collision, point);
+  if (off > surface_tolerance) {
+    report(-1, fmt::format("the suction cup's centre is {:.4g} from the part's surface "
+                           "(tolerance {:.3g})",
+                           off, surface_tolerance));
+  }
+  const std::size_t cup_index = contact.value("cup", std::size_t{0});
+  if (cup_index >= cups.size() || !contact.contains("cup_pose")) {
+    report(-1,
+           "a suction hold without its cup among the plan's \"suction_cups\" and a "
+           "\"cup_pose\": the cup cannot be checked");
+    return {};
+  }
+  const contact::SuctionCup& cup = cups[cup_index];
+  const Isometry3d X_PC = io::internal::PoseFromJson(contact["cup_pose"], context + ".cup_pose");
+  if ((X_PC.translation() - point).norm() > surface_tolerance ||
+      X_PC.linear().col(2).dot(-normal.normalized()) < 1 - 1e-9) {
+    report(-1, "the cup pose is not at the point facing along the inward normal");
+  }
+  double worst = 0;
+  for (const Eigen::Vector2d& q : contact::SealTestPoints(cup)) {
+    worst = std::max(worst, geometry::PointToSurfaceDistance(*part.collision,
+                                                             X_PC * Vector3d(q.x(), q.y(), 0)));
+  }
+  if (worst > cup.compliance + surface_tolerance) {
+    report(-1, fmt::format("the suction cup does not seal: the surface lies {:.4g} from the "
+                           "lip's plane (compliance {:.4g})",
+                           worst, cup.compliance));
+  }
+  const geometry::MassProperties mass =
+      geometry::ComputeMassProperties(part.mesh, geometry::AnalyzeTopology(part.mesh));
+  const double mass_kg = mass.volume * std::pow(loads.metres_per_unit, 3) * loads.density;
+  double load = 0;
+  int worst_pose = 0;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    const double l = CupLoad(cup, X_PC, mass.center_of_mass, mass_kg, loads.metres_per_unit,
+                             1 + loads.acceleration / 9.81, path[i].linear().transpose() * -up);
+    if (l > load) {
+      load = l;
+      worst_pose = static_cast<int>(i);
+    }
+  }
+  if (load > 1 + 1e-6) {
+    report(worst_pose, fmt::format("the suction cup cannot hold the part here: {:.3g} of its "
+                                   "rated force ({:.4g} N, safety factor {:.3g}) for {:.4g} kg",
+                                   load, cup.vacuum_force, cup.safety_factor, mass_kg));
+  }
+  geometry::TriangleMesh mesh = contact::SuctionMesh(X_PC, cup);
+  geometry::CollisionRequest request;
+  request.compute_contacts = false;
+  if (geometry::Collide(geometry::CollisionMesh(mesh), Isometry3d::Identity(), *part.collision,
+                        Isometry3d::Identity(), request)
+          .collides) {
+    report(-1, "the suction cup overlaps the part it holds");
+  }
+  return mesh;
+}
+
+// A step's regrasp (`regrasp`, JSON at `where`): reads its turn and the turn's contact into
+// `turn` and `turn_contact`, and checks that the turn runs from the resting pose to the
+// placement and that the placement stands on the table (its lowest point on the plane, the
+// centre of mass over the support). Returns the placement: where the step's own path must begin.
+Isometry3d CheckRegrasp(const json& regrasp, const std::string& where, const VerifyPart& part,
+                        const Vector3d& up, double table, double tolerance,
+                        const std::function<bool(const Isometry3d&, const Isometry3d&)>& same,
+                        const std::function<void(int, std::string)>& report,
+                        std::vector<Isometry3d>* turn, json* turn_contact) {
+  const Isometry3d X_place =
+      io::internal::PoseFromJson(Field(regrasp, "placement", where), where + ".placement");
+  const json& turn_json = Field(regrasp, "path", where);
+  ASSEMBLE_INPUT_UNLESS(turn_json.is_array() && !turn_json.empty(),
+                        "{}.path must be a non-empty array", where);
+  for (std::size_t i = 0; i < turn_json.size(); ++i) {
+    turn->push_back(io::internal::PoseFromJson(turn_json[i], fmt::format("{}.path[{}]", where, i)));
+  }
+  *turn_contact = regrasp.value("contact", json::object());
+  if (part.X_WP_rest && !same(turn->front(), *part.X_WP_rest)) {
+    report(0, "the regrasp does not start at the part's resting pose");
+  }
+  if (!same(turn->back(), X_place)) report(-1, "the regrasp does not end at its placement");
+  const double lowest = LowestAlong(part.mesh, X_place, up);
+  if (std::abs(lowest - table) > tolerance) {
+    report(-1, fmt::format("the regrasp placement is {:.4g} off the table", lowest - table));
+  }
+  if (!StandsOnTable(part.mesh, X_place, up, table, tolerance)) {
+    report(-1,
+           "the regrasp placement does not stand: its centre of mass is not over the face it "
+           "rests on");
+  }
+  return X_place;
+}
+
 }  // namespace
 
 VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOptions& options) {
@@ -272,18 +387,18 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
 
   // ---- the suction cup and the loads it was chosen for ----
   std::vector<contact::SuctionCup> cups;
-  double density = 0, acceleration = 0, metres_per_unit = 1;
+  CupLoads loads;
   if (plan.contains("suction_cups")) {
     const json& list = plan["suction_cups"];
     ASSEMBLE_INPUT_UNLESS(list.is_array(), "{}: suction_cups must be an array", file);
     for (std::size_t c = 0; c < list.size(); ++c) {
       cups.push_back(CupFromJson(list[c], fmt::format("{}: suction_cups[{}]", file, c)));
     }
-    const json& loads = Field(plan, "loads", file);
-    density = NumberField(loads, "density", file + ": loads");
-    acceleration = NumberField(loads, "acceleration", file + ": loads");
-    metres_per_unit = NumberField(loads, "metres_per_unit", file + ": loads");
-    ASSEMBLE_INPUT_UNLESS(density > 0 && acceleration >= 0 && metres_per_unit > 0,
+    const json& loads_json = Field(plan, "loads", file);
+    loads.density = NumberField(loads_json, "density", file + ": loads");
+    loads.acceleration = NumberField(loads_json, "acceleration", file + ": loads");
+    loads.metres_per_unit = NumberField(loads_json, "metres_per_unit", file + ": loads");
+    ASSEMBLE_INPUT_UNLESS(loads.density > 0 && loads.acceleration >= 0 && loads.metres_per_unit > 0,
                           "{}: loads: density and metres_per_unit must be > 0, acceleration >= 0",
                           file);
   }
@@ -330,6 +445,9 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
   for (std::size_t k = 0; k < steps.size(); ++k) {
     const int s = static_cast<int>(k);
     const std::string context = fmt::format("{}: steps[{}]", file, k);
+    const auto report_step = [&](int pose, std::string what) {
+      violation(s, pose, std::move(what));
+    };
     const json& step = steps[k];
     const std::string id = String(Field(step, "part", context), context + ".part");
     const auto found = index.find(id);
@@ -378,37 +496,8 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
     std::vector<Isometry3d> turn;
     json turn_contact;
     if (step.contains("regrasp")) {
-      const json& regrasp = step["regrasp"];
-      const std::string where = context + ".regrasp";
-      const Isometry3d X_place =
-          io::internal::PoseFromJson(Field(regrasp, "placement", where), where + ".placement");
-      const json& turn_json = Field(regrasp, "path", where);
-      ASSEMBLE_INPUT_UNLESS(turn_json.is_array() && !turn_json.empty(),
-                            "{}.path must be a non-empty array", where);
-      for (std::size_t i = 0; i < turn_json.size(); ++i) {
-        turn.push_back(
-            io::internal::PoseFromJson(turn_json[i], fmt::format("{}.path[{}]", where, i)));
-      }
-      turn_contact = regrasp.value("contact", json::object());
-      if (part.X_WP_rest && !same(turn.front(), *part.X_WP_rest)) {
-        violation(s, 0, "the regrasp does not start at the part's resting pose");
-      }
-      if (!same(turn.back(), X_place)) {
-        violation(s, -1, "the regrasp does not end at its placement");
-      }
-      // The placement stands on the table: its lowest point on the plane, and the centre of mass
-      // over the support polygon (the hull of the vertices on the table, as seen from above).
-      const double lowest = LowestAlong(part.mesh, X_place, up);
-      if (std::abs(lowest - table) > tolerance) {
-        violation(s, -1,
-                  fmt::format("the regrasp placement is {:.4g} off the table", lowest - table));
-      }
-      if (!StandsOnTable(part.mesh, X_place, up, table, tolerance)) {
-        violation(s, -1,
-                  "the regrasp placement does not stand: its centre of mass is not over "
-                  "the face it rests on");
-      }
-      start = X_place;
+      start = CheckRegrasp(step["regrasp"], context + ".regrasp", part, up, table, tolerance, same,
+                           report_step, &turn, &turn_contact);
     }
     if (!start) {
       violation(s, 0, fmt::format("part \"{}\" has no resting pose", id));
@@ -488,68 +577,9 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
           tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
         }
       } else if (kind == "suction") {
-        const Vector3d point = io::internal::Vector3FromJson(
-            Field(contact, "point", context + ".contact"), context + ".contact.point");
-        const Vector3d normal = io::internal::Vector3FromJson(
-            Field(contact, "normal", context + ".contact"), context + ".contact.normal");
-        on_surface(point, "the suction cup's centre");
-        const std::size_t cup_index = contact.value("cup", std::size_t{0});
-        const contact::SuctionCup* cup = cup_index < cups.size() ? &cups[cup_index] : nullptr;
-        if (cup == nullptr || !contact.contains("cup_pose")) {
-          violation(s, -1,
-                    "a suction hold without its cup among the plan's \"suction_cups\" and a "
-                    "\"cup_pose\": the cup cannot be checked");
-        } else {
-          const Isometry3d X_PC =
-              io::internal::PoseFromJson(contact["cup_pose"], context + ".contact.cup_pose");
-          if ((X_PC.translation() - point).norm() > surface_tolerance ||
-              X_PC.linear().col(2).dot(-normal.normalized()) < 1 - 1e-9) {
-            violation(s, -1, "the cup pose is not at the point facing along the inward normal");
-          }
-          // The seal: the surface within the cup's compliance of its lip plane at every test point
-          // (the exact distance to the mesh).
-          double worst = 0;
-          for (const Eigen::Vector2d& q : contact::SealTestPoints(*cup)) {
-            worst = std::max(worst, geometry::PointToSurfaceDistance(
-                                        *part.collision, X_PC * Vector3d(q.x(), q.y(), 0)));
-          }
-          if (worst > cup->compliance + surface_tolerance) {
-            violation(s, -1,
-                      fmt::format("the suction cup does not seal: the surface lies {:.4g} "
-                                  "from the lip's plane (compliance {:.4g})",
-                                  worst, cup->compliance));
-          }
-          // The hold: the part's weight on the cup at every pose of the path.
-          const geometry::MassProperties mass =
-              geometry::ComputeMassProperties(part.mesh, geometry::AnalyzeTopology(part.mesh));
-          const double mass_kg = mass.volume * std::pow(metres_per_unit, 3) * density;
-          double load = 0;
-          int worst_pose = 0;
-          for (std::size_t i = 0; i < motion_path.size(); ++i) {
-            const double l =
-                CupLoad(*cup, X_PC, mass.center_of_mass, mass_kg, metres_per_unit,
-                        1 + acceleration / 9.81, motion_path[i].linear().transpose() * -up);
-            if (l > load) {
-              load = l;
-              worst_pose = static_cast<int>(i);
-            }
-          }
-          if (load > 1 + 1e-6) {
-            violation(s, worst_pose,
-                      fmt::format("the suction cup cannot hold the part here: {:.3g} of its rated "
-                                  "force ({:.4g} N, safety factor {:.3g}) for {:.4g} kg",
-                                  load, cup->vacuum_force, cup->safety_factor, mass_kg));
-          }
-          tool_mesh = contact::SuctionMesh(X_PC, *cup);
-          tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
-          geometry::CollisionRequest request;
-          request.compute_contacts = false;
-          if (geometry::Collide(*tool, Isometry3d::Identity(), *part.collision,
-                                Isometry3d::Identity(), request)
-                  .collides) {
-            violation(s, -1, "the suction cup overlaps the part it holds");
-          }
-        }
+        tool_mesh = CheckSuctionHold(contact, context + ".contact", part, cups, loads, motion_path,
+                                     up, surface_tolerance, report_step);
+        if (!tool_mesh.empty()) tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
       } else if (kind != "none") {
         violation(s, -1, fmt::format("unknown contact kind \"{}\"", kind));
       }

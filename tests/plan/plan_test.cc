@@ -280,6 +280,83 @@ TEST_F(RegraspTest, APegGivenLyingIsTurnedUprightAndPickedUpAgain) {
   EXPECT_TRUE(off);
 }
 
+// A peg sunk flush into a plate's hole (0.5 mm radial clearance), by a gripper-only cell: the
+// fingers cannot follow it into the hole, so the gripper lets go where the hole has captured it
+// and the pusher presses it home.
+TEST(PressTest, APegSunkInAHoleIsGraspedThenPressedHomeAndVerified) {
+  std::vector<geometry::Part> parts(2);
+  parts[0].id = "plate";
+  parts[0].mesh = geometry::MakePlateWithHole({100, 100, 20}, 10.5, 64);
+  parts[1].id = "peg";
+  parts[1].mesh = geometry::MakeCylinder(10, 20, 64);
+  const geometry::Assembly assembly("press", std::move(parts), geometry::Units::kMillimeter,
+                                    {0, 0, 1});
+  class PlateThenPeg : public Sequencer {
+   public:
+    SequenceResult Sequence(const geometry::Assembly& a) override {
+      SequenceResult out;
+      out.solved = true;
+      out.order = {0, 1};
+      out.removal_paths = {{}, {a.part(1).X_WP, testing::At(0, 0, 60)}};
+      return out;
+    }
+  } sequencer;
+  PipelineOptions options;
+  options.contact.suction.clear();
+  const PipelineResult result = RunPipeline(assembly, sequencer, options);
+  ASSERT_EQ(result.status, PipelineResult::Status::kComplete) << result.message;
+  const PlanStep& peg = result.plan.steps[1];
+  ASSERT_EQ(peg.contact.kind, PlanContact::Kind::kGrasp);
+  ASSERT_TRUE(peg.contact.press.has_value());
+  const PlanPress& press = *peg.contact.press;
+  ASSERT_LT(press.from + 1, peg.path.size());
+  // The release pose is in the path, straight above the assembled pose by the press length, with
+  // the peg still in the hole; the pusher presses the top face down.
+  const Eigen::Vector3d lift =
+      peg.path[press.from].translation() - assembly.part(1).X_WP.translation();
+  EXPECT_LT((lift - Eigen::Vector3d(0, 0, press.length)).norm(), 1e-6) << lift.transpose();
+  EXPECT_GT(press.length, 1);
+  EXPECT_LT(press.length, 20);
+  EXPECT_NEAR(press.normal_P.z(), 1, 1e-6);
+  EXPECT_LT(press.force_P.normalized().z(), -0.999);
+
+  const assemble::testing::TempDir dir;
+  const std::filesystem::path path = WritePlan(result.plan, dir.path());
+  const auto says = [&](const nlohmann::json& plan, const std::string& what) {
+    std::ofstream(path) << plan.dump(1);
+    const VerifyReport report = VerifyPlan(path);
+    std::string all;
+    for (const Violation& v : report.violations) all += v.what + "\n";
+    return all.find(what) != std::string::npos ? std::string() : "no \"" + what + "\" in:\n" + all;
+  };
+  const VerifyReport ok = VerifyPlan(path);
+  std::string violations;
+  for (const Violation& v : ok.violations) violations += v.what + "\n";
+  EXPECT_TRUE(ok.ok()) << violations;
+  const nlohmann::json j = nlohmann::json::parse(Slurp(path));
+  ASSERT_TRUE(j["steps"][1]["contact"].contains("press"));
+  // The whole path as a press: not straight.
+  nlohmann::json early = j;
+  early["steps"][1]["contact"]["press"]["from"] = 0;
+  EXPECT_EQ(says(early, "the press is not one straight translation"), "");
+  // A press force pulling the peg out.
+  nlohmann::json pulled = j;
+  for (int i = 0; i < 3; ++i) {
+    pulled["steps"][1]["contact"]["press"]["force"][i] =
+        -pulled["steps"][1]["contact"]["press"]["force"][i].get<double>();
+  }
+  EXPECT_EQ(says(pulled, "the press force does not point along the press"), "");
+  // Let go 40 mm higher up the same line: out of the hole, not captured.
+  nlohmann::json high = j;
+  high["steps"][1]["path"][press.from][2][3] =
+      high["steps"][1]["path"][press.from][2][3].get<double>() + 40;
+  EXPECT_EQ(says(high, "the part is not captured where the gripper lets go"), "");
+  // Without the press the fingers follow the peg into the plate.
+  nlohmann::json unpressed = j;
+  unpressed["steps"][1]["contact"].erase("press");
+  EXPECT_EQ(says(unpressed, "the gripper hits \"plate\""), "");
+}
+
 TEST(PlanTest, WritesPlanJsonAndMeshesThatReadBack) {
   const auto f = testing::MakeFixture();
   const assemble::testing::TempDir dir;

@@ -3,9 +3,11 @@
 // Checks: the page loads from file:// with no console errors, the canvas is not blank, the step
 // controls change what is drawn, the last step shows every part at its assembled pose, and each
 // grasp or suction step draws its tool (the gripper's fingers and palm, the cup, its stem and
-// flange) where the planner puts it, moving with the part; also on two pages made from the plan:
+// flange) where the planner puts it, moving with the part; also on pages made from the plan:
 // one with both a grasp and a suction step, one without the plan's "gripper" and "suction"
-// objects (an older plan: markers only).
+// objects (an older plan: markers only), and one with grasps that end in a press
+// (contact.press: the fingers up to path index `from`, the pusher from there on) and with bad
+// press fields (drawn as if there were no press).
 'use strict';
 const path = require('path');
 const fs = require('fs');
@@ -63,11 +65,27 @@ function expectedTool(plan, contact) {
   return null;
 }
 
+// A step's press (contact.press, a grasp's only) when every field of it is good, else null (the
+// viewer then draws the grasp along the whole path).
+function pressOf(step) {
+  const c = step.contact || {};
+  const p = c.press;
+  const isVec = (v) => Array.isArray(v) && v.length === 3 &&
+      v.every((x) => typeof x === 'number' && Number.isFinite(x));
+  if (c.kind !== 'grasp' || !p || typeof p !== 'object' || !Number.isInteger(p.from) ||
+      p.from < 0 || p.from >= step.path.length || !isVec(p.point) || !isVec(p.normal) ||
+      !isVec(p.force) || !(norm(p.normal) > 0) || !(norm(p.force) > 0) ||
+      typeof p.length !== 'number' || !Number.isFinite(p.length) || p.length < 0) {
+    return null;
+  }
+  return p;
+}
+
 // Checks the tool entries of assembleViewer.state() for plan step k against the plan: the
 // solids, their sizes, where they sit in the part frame (the planner's contact::GripperBoxes and
 // contact::SuctionSolids, checked through the properties that define them) and that they follow
-// the moving part. Returns the problems found.
-function toolProblems(plan, k, state) {
+// the moving part. Returns the problems found. (A step with a press: toolProblems below.)
+function heldToolProblems(plan, k, state) {
   const step = plan.steps[k];
   const c = step.contact || {};
   const tools = state.tools || [];
@@ -199,9 +217,16 @@ function toolProblems(plan, k, state) {
   return problems;
 }
 
-function expectedLabels(plan, contact) {
-  const c = contact || {};
+// The panel's contact and quality labels for plan step k.
+function expectedLabels(plan, k) {
+  const step = plan.steps[k];
+  const c = step.contact || {};
   const p = (v) => (v === undefined || v === null || Number.isNaN(v) ? '–' : Number(v).toPrecision(3));
+  const press = pressOf(step);
+  if (c.kind === 'grasp' && press) {
+    return ['two-finger grasp, then a press',
+            `ε = ${p(c.quality)}; press ${p(press.length)} ${plan.units || ''}`.trimEnd()];
+  }
   if (c.kind === 'grasp') return ['two-finger grasp', 'ε = ' + p(c.quality)];
   if (c.kind === 'suction') return ['suction cup', 'utilisation ' + p(c.utilisation)];
   if (c.kind === 'push') return ['push point', 'residual ' + p(c.residual)];
@@ -257,7 +282,7 @@ async function checkSteps(page, plan, name, ts) {
     }
     const want = expectedTool(plan, contact);
     if (want) ++drawn[want];
-    const labels = expectedLabels(plan, contact);
+    const labels = expectedLabels(plan, k);
     if (labels) {
       if (got[0] !== labels[0] || got[1] !== labels[1]) {
         fail(`${name} step ${k + 1} (${contact.kind}) panel says "${got.join('", "')}", not "${labels.join('", "')}"`);
@@ -365,6 +390,237 @@ function mixedPlan(data) {
   return out;
 }
 
+// ---- a grasp, then a press (steps[k].contact.press) ----
+
+// The plan of `data` with more steps, copies of its first grasp step: one with a press from the
+// middle of its own path, one with a press on a straight, evenly spaced path made up here (from
+// above the part's assembled pose down to it), and copies whose press is bad in one way each
+// (and a push with a press, which only a grasp has): these the viewer draws as plain grasps (a
+// push). `presses` lists the indices of the good ones, `bad` of the others.
+function pressPlan(data) {
+  const out = JSON.parse(JSON.stringify(data));
+  const plan = out.plan;
+  const k = plan.steps.findIndex((step) => expectedTool(plan, step.contact) === 'gripper');
+  if (k < 0) return null;
+  const base = plan.steps[k];
+  const b = partBox(out, base.part);
+  const point = [b.centre[0], b.centre[1], b.hi[2]];  // the top of its box, pressed down
+  const press = (from, path) => ({
+    from, point, normal: [0, 0, 1], force: [0, 0, -2.5],
+    length: dist(column(path[from], 3), column(path[path.length - 1], 3)) });
+  const copy = (path, contact) => Object.assign(JSON.parse(JSON.stringify(base)), { path, contact });
+  const grasp = (p) => Object.assign(JSON.parse(JSON.stringify(base.contact)), { press: p });
+  const presses = [], bad = [];
+  const own = base.path;
+  if (own.length >= 3) {
+    presses.push(plan.steps.length);
+    plan.steps.push(copy(own, grasp(press(Math.floor((own.length - 1) / 2), own))));
+  }
+  const assembled = plan.assembly.parts.find((p) => p.id === base.part).assembled_pose;
+  const up = plan.assembly.up || [0, 0, 1];
+  const n = 9;
+  const straight = [];
+  for (let i = 0; i < n; ++i) {
+    const pose = JSON.parse(JSON.stringify(assembled));
+    for (let r = 0; r < 3; ++r) pose[r][3] += up[r] * 0.5 * b.diagonal * (n - 1 - i) / (n - 1);
+    straight.push(pose);
+  }
+  presses.push(plan.steps.length);
+  plan.steps.push(copy(straight, grasp(press(5, straight))));
+  const good = press(5, straight);
+  const broken = [7, 'press', [], null, Object.assign({}, good, { from: 2.5 }),
+                  Object.assign({}, good, { from: '5' }), Object.assign({}, good, { from: n }),
+                  Object.assign({}, good, { from: -1 }), Object.assign({}, good, { point: [1, 2] }),
+                  Object.assign({}, good, { normal: [0, 0, 0] }),
+                  Object.assign({}, good, { normal: 'up' }),
+                  Object.assign({}, good, { force: ['NaN', 0, 0] }),
+                  Object.assign({}, good, { force: [0, 0, 0] }),
+                  Object.assign({}, good, { length: null }), Object.assign({}, good, { length: -1 })];
+  const noLength = Object.assign({}, good);
+  delete noLength.length;
+  broken.push(noLength);
+  for (const p of broken) {
+    bad.push(plan.steps.length);
+    plan.steps.push(copy(straight, grasp(p)));
+  }
+  bad.push(plan.steps.length);
+  plan.steps.push(copy(straight, { kind: 'push', mu: 0.5, point, normal: [0, 0, 1],
+                                   force: [0, 0, -2.5], residual: 0.01, press: good }));
+  return { data: out, presses, bad };
+}
+
+// Where the part drawn in `state` is along step k's path, from its pose alone (the viewer
+// interpolates the translation linearly between poses): the fractional path indices of the
+// path's segments it lies on. Computed here, not read from the viewer.
+function indicesOnPath(plan, k, state) {
+  const step = plan.steps[k];
+  const at = state.poses[step.part].position;
+  const points = step.path.map((pose) => column(pose, 3));
+  const scaleOf = Math.max(...points.map(norm), 1);
+  const found = [];
+  for (let i = 1; i < points.length; ++i) {
+    const a = points[i - 1], d = sub(points[i], a);
+    const dd = dot(d, d);
+    if (!(dd > 0)) continue;
+    const u = dot(sub(at, a), d) / dd;
+    if (u < -1e-9 || u > 1 + 1e-9) continue;
+    if (dist(add(a, scale(d, u)), at) < 1e-6 * scaleOf) found.push(i - 1 + Math.min(1, Math.max(0, u)));
+  }
+  return found;
+}
+
+// The pusher of a press in `state` (its tool entries marked press), checked against the plan:
+// contact::PusherPose and PusherShape (a cylinder of pusher_radius × pusher_length along the
+// outward normal, standoff to standoff + pusher_length behind the point), moving with the part.
+function pusherProblems(plan, k, state) {
+  const step = plan.steps[k];
+  const press = step.contact.press;
+  const g = plan.gripper;
+  const problems = [];
+  const pushers = state.tools.filter((t) => t.press);
+  if (!(g.pusher_radius > 0 && g.pusher_length > 0)) {  // an older gripper: no pusher to draw
+    return pushers.length ? [`a pusher is drawn with no pusher lengths in the plan`] : [];
+  }
+  if (pushers.length !== 1 || pushers[0].solid !== 'pusher' || pushers[0].shape !== 'cylinder') {
+    return [`the press draws [${pushers.map((t) => t.solid)}], not one cylindrical pusher`];
+  }
+  const t = pushers[0];
+  const tol = 1e-6 * (g.pusher_length + norm(press.point));
+  if (!(Math.abs(t.radius - g.pusher_radius) < tol && Math.abs(t.length - g.pusher_length) < tol)) {
+    problems.push(`the pusher is r ${t.radius} × ${t.length}, ` +
+                  `not r ${g.pusher_radius} × ${g.pusher_length}`);
+  }
+  const want = [2 * g.pusher_radius, 2 * g.pusher_radius, g.pusher_length];
+  if (!(t.extent && want.every((v, i) => Math.abs(t.extent[i] - v) < tol))) {
+    problems.push(`the pusher's mesh is ${t.extent} across, not ${want}`);
+  }
+  const n = unit(press.normal);
+  const centre = add(press.point, scale(n, g.standoff + g.pusher_length / 2));
+  if (!(dist(t.position, centre) < tol)) {
+    problems.push(`the pusher is centred ${dist(t.position, centre)} from where the press puts it`);
+  }
+  if (!(dist(rotate(t.quaternion, [0, 0, 1]), n) < 1e-6)) {
+    problems.push("the pusher's axis is not along the press normal");
+  }
+  const part = state.poses[step.part];
+  const world = add(rotate(part.quaternion, t.position), part.position);
+  if (!(dist(world, t.world_position) < tol * (1 + norm(part.position)))) {
+    problems.push(`the pusher is ${dist(world, t.world_position)} from where the part carries it`);
+  }
+  return problems;
+}
+
+// Which part of a press step `state` shows: 'hold' before path index `from`, 'press' after it,
+// null at it (or where the part's pose does not tell), from the part's pose (indicesOnPath).
+function pressPhase(plan, k, state) {
+  const from = pressOf(plan.steps[k]).from;
+  const at = indicesOnPath(plan, k, state);
+  if (at.length && at.every((i) => i > from + 1e-6)) return 'press';
+  if (at.length && at.every((i) => i < from - 1e-6)) return 'hold';
+  return null;
+}
+
+// heldToolProblems, and for a step with a press: before `from` the fingers and palm (checked
+// the same way) and no pusher, after it the pusher (pusherProblems) and no fingers.
+function toolProblems(plan, k, state) {
+  if (!pressOf(plan.steps[k])) return heldToolProblems(plan, k, state);
+  if (!indicesOnPath(plan, k, state).length) return ['the part is not on its path'];
+  const phase = pressPhase(plan, k, state);
+  const problems = [];
+  const visible = state.tools.filter((x) => x.visible).map((x) => x.solid).join(',');
+  const g = plan.gripper || {};
+  if (phase === 'hold') {
+    if (plan.gripper && visible !== 'finger,finger,palm') {
+      problems.push(`before the press draws [${visible}], not the fingers and the palm`);
+    }
+    const held = Object.assign({}, state, { tools: state.tools.filter((x) => !x.press) });
+    problems.push(...heldToolProblems(plan, k, held));
+  } else if (phase === 'press') {
+    const want = plan.gripper && g.pusher_radius > 0 && g.pusher_length > 0 ? 'pusher' : '';
+    if (visible !== want) problems.push(`while pressing draws [${visible}], not [${want}]`);
+    if (plan.gripper) problems.push(...pusherProblems(plan, k, state));
+  }
+  return problems;
+}
+
+// The steps of pressPlan on `page`: at points along each press step's path, before path index
+// `from` the grasp's fingers and palm are drawn (and checked as toolProblems does) and the
+// pusher is not; from `from` on the pusher is (pusherProblems) and the fingers are not; the
+// panel names the press and its length; the tool checkbox hides the pusher. The steps with a
+// bad press: a plain grasp (or push), drawn and labelled as without a press. Returns how many
+// views were checked before and after `from`.
+async function checkPresses(page, made, name) {
+  const plan = made.data.plan;
+  const counts = { before: 0, after: 0 };
+  const view = (k, t) => page.evaluate(([k, t]) => {
+    window.assembleViewer.show(k + 1, t);
+    const s = window.assembleViewer.state();
+    s.labels = ['contact-label', 'quality-label'].map((id) => document.getElementById(id).textContent);
+    return s;
+  }, [k, t]);
+  for (const k of made.presses) {
+    const step = plan.steps[k];
+    const press = step.contact.press;
+    const n = step.path.length;
+    // Evenly in t, and about `from` on the straight path (evenly spaced: t = index / (n - 1)).
+    const ts = [0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1,
+                (press.from - 0.25) / (n - 1), (press.from + 0.25) / (n - 1)];
+    const before = [], after = [];
+    for (const t of ts) {
+      const state = await view(k, t);
+      const where = `${name} step ${k + 1} (press from ${press.from} of ${n} poses) at t = ${t.toFixed(3)}`;
+      const labels = expectedLabels(plan, k);
+      if (!labels[0].endsWith(', then a press')) fail(`${where}: the test's press is not good`);
+      if (state.labels[0] !== labels[0] || state.labels[1] !== labels[1]) {
+        fail(`${where}: panel says "${state.labels.join('", "')}", not "${labels.join('", "')}"`);
+      }
+      for (const p of toolProblems(plan, k, state)) fail(`${where}: ${p}`);
+      const phase = pressPhase(plan, k, state);
+      if (phase === null) continue;  // at `from` or unclear: either may be drawn
+      (phase === 'press' ? after : before).push(t);
+      if (!state.press || state.press.from !== press.from ||
+          state.press.pressing !== (phase === 'press')) {
+        fail(`${where}: the viewer's press state is ${JSON.stringify(state.press)}, the part ` +
+             `is at path index ${indicesOnPath(plan, k, state).map((i) => i.toFixed(3))}`);
+      }
+    }
+    counts.before += before.length;
+    counts.after += after.length;
+    if (!before.length || !after.length) {
+      fail(`${name} step ${k + 1}: views before the press at t = [${before}], after at [${after}]`);
+    }
+    // The tool checkbox hides the pusher too, and the picture shows it.
+    let changes = 0;
+    for (const t of after) {
+      await page.evaluate(([k, t]) => window.assembleViewer.show(k + 1, t), [k, t]);
+      const shown = await pixelStats(page);
+      await page.click('#show-tools');
+      const state = await page.evaluate(() => window.assembleViewer.state());
+      const hidden = await pixelStats(page);
+      await page.click('#show-tools');
+      if (state.tools.some((x) => x.visible)) {
+        fail(`${name} step ${k + 1}: the tool checkbox does not hide the pusher`);
+      }
+      if (hidden.hash !== shown.hash) { ++changes; break; }
+    }
+    if (after.length && !changes) fail(`${name} step ${k + 1}: the pusher does not show in the picture`);
+  }
+  for (const k of made.bad) {
+    const c = plan.steps[k].contact;
+    for (const t of [1]) {  // after `from` (each view is a software render)
+      const state = await view(k, t);
+      const where = `${name} step ${k + 1} (${c.kind}, bad press ${JSON.stringify(c.press)}) at t = ${t}`;
+      const labels = expectedLabels(plan, k);
+      if (state.labels[0] !== labels[0] || state.labels[1] !== labels[1]) {
+        fail(`${where}: panel says "${state.labels.join('", "')}", not "${labels.join('", "')}"`);
+      }
+      if (state.press !== null && state.press !== undefined) fail(`${where}: the viewer reads a press`);
+      for (const p of toolProblems(plan, k, state)) fail(`${where}: ${p}`);
+    }
+  }
+  return counts;
+}
+
 // A copy of the viewer page in a new folder with another plan-data.js.
 function writePage(dir, data) {
   fs.mkdirSync(dir, { recursive: true });
@@ -457,7 +713,7 @@ function readPlanData(dir) {
     // Two pages made from the plan: one with both tools (a grasp and a suction step), and the
     // same without the "gripper" and "suction" objects, as an older plan has (markers only).
     const tmp = fs.mkdtempSync(path.join(os.tmpdir(), 'viewer-tools-'));
-    let mixedDrawn = null;
+    let mixedDrawn = null, pressChecked = null;
     try {
       const mixed = mixedPlan(readPlanData(planDir));
       {
@@ -504,6 +760,39 @@ function readPlanData(dir) {
         }
         await oldPage.close();
       }
+      // Grasps that end in a press, and bad presses; then the same without the gripper's
+      // pusher lengths (an older plan: the fingers still go at `from`, no pusher is drawn).
+      const pressed = pressPlan(readPlanData(planDir));
+      if (!pressed) {
+        fail('the plan has no grasp step to add a press to');
+      } else {
+        writePage(path.join(tmp, 'press'), pressed.data);
+        const small = { width: 640, height: 420 };
+        const pressPage = await openPage(browser, path.join(tmp, 'press'), errors, small);
+        pressChecked = await checkPresses(pressPage, pressed, 'press');
+        const k = pressed.presses[pressed.presses.length - 1];
+        await pressPage.evaluate((k) => window.assembleViewer.show(k + 1, 0.9), k);
+        await pressPage.screenshot({ path: path.join(shots, 'browser_press.png') });
+        await pressPage.close();
+
+        const noPusher = JSON.parse(JSON.stringify(pressed.data));
+        delete noPusher.plan.gripper.pusher_radius;
+        delete noPusher.plan.gripper.pusher_length;
+        writePage(path.join(tmp, 'press-old'), noPusher);
+        const oldPage = await openPage(browser, path.join(tmp, 'press-old'), errors, small);
+        for (const [t, pressing] of [[0, false], [1, true]]) {
+          const state = await oldPage.evaluate(([k, t]) => {
+            window.assembleViewer.show(k + 1, t);
+            return window.assembleViewer.state();
+          }, [k, t]);
+          const where = `press without pusher lengths, step ${k + 1} at t = ${t}`;
+          for (const p of toolProblems(noPusher.plan, k, state)) fail(`${where}: ${p}`);
+          if (!state.press || state.press.pressing !== pressing) {
+            fail(`${where}: the viewer's press state is ${JSON.stringify(state.press)}`);
+          }
+        }
+        await oldPage.close();
+      }
     } finally {
       fs.rmSync(tmp, { recursive: true, force: true });
     }
@@ -512,7 +801,9 @@ function readPlanData(dir) {
     if (!process.exitCode) {
       console.log(`PASS: ${stepCount} steps, ${(100 * blueprint.lit).toFixed(1)} % of the canvas ` +
                   `lit; tools drawn at ${drawn.gripper} grasp and ${drawn.suction} suction steps` +
-                  (mixedDrawn ? ` (${mixedDrawn.gripper} and ${mixedDrawn.suction} with both tools)` : ''));
+                  (mixedDrawn ? ` (${mixedDrawn.gripper} and ${mixedDrawn.suction} with both tools)` : '') +
+                  (pressChecked ? `; presses: ${pressChecked.before} views before and ` +
+                                  `${pressChecked.after} after the release` : ''));
     }
   } finally {
     await browser.close();

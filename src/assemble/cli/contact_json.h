@@ -18,6 +18,14 @@ inline nlohmann::json ContactToJson(const contact::ContactResult& c) {
     j["quality"] = c.quality;
     j["width"] = c.width;
     j["gripper_pose"] = io::internal::PoseToJson(c.X_PG);
+    if (c.press) {
+      j["press"] = {{"segment", c.press->segment},
+                    {"release_pose", io::internal::PoseToJson(c.press->X_WP_release)},
+                    {"length", c.press->length},
+                    {"point", io::internal::ToJson(c.press->point_P)},
+                    {"normal", io::internal::ToJson(c.press->normal_P)},
+                    {"force", io::internal::ToJson(c.press->force_P)}};
+    }
   } else if (c.status == contact::ContactStatus::kSuction) {
     j["point"] = io::internal::ToJson(c.points_P[0]);
     j["normal"] = io::internal::ToJson(c.normals_P[0]);

@@ -98,8 +98,24 @@ Runner AddContactsCommand(CLI::App& app) {
     disassembly::PlannerOptions planner_options;
     planner_options.time_limit_s = args->time_limit;
     planner_options.show_progress = true;
-    const disassembly::DisassemblyResult sequence =
+    disassembly::DisassemblyResult sequence =
         disassembly::PlanDisassembly(assembly, oracle, check, planner_options);
+    bool unchecked_sequence = false;
+    if (sequence.status == disassembly::PlanStatus::kNoSolution) {
+      // No sequence passes the contact check: report the part along the first sequence found
+      // without it, which is what a user needs to see why the check refuses it.
+      const disassembly::AlwaysExecutable always;
+      disassembly::DisassemblyResult plain =
+          disassembly::PlanDisassembly(assembly, oracle, always, planner_options);
+      if (plain.status == disassembly::PlanStatus::kSolved) {
+        std::printf(
+            "note       no sequence passes the contact check (%s); the part's removal "
+            "below is from the first sequence found without it\n",
+            sequence.message.c_str());
+        sequence = std::move(plain);
+        unchecked_sequence = true;
+      }
+    }
     const double sequence_ms = clock.ElapsedMs();
     if (sequence.status != disassembly::PlanStatus::kSolved) {
       std::fflush(stdout);
@@ -145,6 +161,14 @@ Runner AddContactsCommand(CLI::App& app) {
     } else {
       std::printf("\ngrasps     none feasible\n");
     }
+    if (!report.grasps.empty() && report.grasps.front().press) {
+      const contact::Press& press = *report.grasps.front().press;
+      std::printf(
+          "press      the grasp lets go %.4g from the assembled pose, where the part is "
+          "captured (%zu captured release poses); the pusher presses at %s normal %s\n",
+          press.length, report.grasps.front().press_releases, Vec(press.point_P).c_str(),
+          Dir(press.normal_P).c_str());
+    }
     const contact::ContactResult& suction = report.suction;
     if (suction.status == contact::ContactStatus::kSuction) {
       std::printf(
@@ -183,10 +207,12 @@ Runner AddContactsCommand(CLI::App& app) {
       j["assembly"] = assembly.name();
       json path = json::array();
       for (const Eigen::Isometry3d& X : removal.path_W) path.push_back(io::internal::PoseToJson(X));
-      j["motion"] = {{"part", args->part},
-                     {"static", Ids(assembly, statics)},
-                     {"method", removal.path_W.empty() ? "none" : disassembly::ToString(removal.method)},
-                     {"path", path}};
+      j["motion"] = {
+          {"part", args->part},
+          {"static", Ids(assembly, statics)},
+          {"method", removal.path_W.empty() ? "none" : disassembly::ToString(removal.method)},
+          {"contact_checked_sequence", !unchecked_sequence},
+          {"path", path}};
       j["grasps"] = json::array();
       for (const contact::ContactResult& g : report.grasps) j["grasps"].push_back(ContactToJson(g));
       j["suction"] = ContactToJson(suction);

@@ -223,6 +223,7 @@ Runner AddDisassembleCommand(CLI::App& app) {
         for (const Eigen::Vector3d& p : c.points_P) {
           points += fmt::format("{}({:.4g}, {:.4g}, {:.4g})", points.empty() ? "" : " ", p.x(), p.y(), p.z());
         }
+        if (c.press) points += fmt::format(", then pressed {:.4g} home", c.press->length);
         std::printf("%-24s %-8s %12s  %s\n", assembly.part(result.removal_order[k]).id.c_str(),
                     contact::ToString(c.status),
                     c.status == contact::ContactStatus::kNone ? "-" : fmt::format("{:.4g}", c.quality).c_str(),

@@ -177,9 +177,11 @@ Runner AddPlanCommand(CLI::App& app) {
           : c.kind == plan::PlanContact::Kind::kSuction ? fmt::format("u {:.3g}", c.utilisation)
           : c.kind == plan::PlanContact::Kind::kPush    ? fmt::format("r {:.3g}", c.residual)
                                                         : "-";
-      const std::string status = step.motion_status != "ok" ? step.motion_status
+      const std::string status = step.motion_status != "ok"                 ? step.motion_status
                                  : c.kind == plan::PlanContact::Kind::kNone ? c.status
-                                                                           : "ok";
+                                 : c.press
+                                     ? fmt::format("ok, then pressed {:.4g} home", c.press->length)
+                                     : "ok";
       std::printf("%4zu  %-20s %-22s %10.4g  %-7s %10s  %s\n", k + 1, assembly.part(step.part).id.c_str(),
                   waits.c_str(), step.path_length, plan::ToString(c.kind), quality.c_str(),
                   status.c_str());

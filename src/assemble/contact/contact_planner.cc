@@ -14,6 +14,7 @@
 #include "assemble/common/timer.h"
 #include "assemble/contact/push.h"
 #include "assemble/geometry/collision.h"
+#include "assemble/geometry/penetration.h"
 #include "assemble/geometry/primitives.h"
 #include "assemble/geometry/sampling.h"
 
@@ -689,11 +690,26 @@ ContactReport ContactPlanner::Solve(const ContactQuery& query, std::size_t max_g
   if (report.suction.status == ContactStatus::kNone) {
     report.suction.reason = "no suction: " + suction_reason;
   }
-  const bool held = !report.grasps.empty() || report.suction.status == ContactStatus::kSuction;
+  bool held = !report.grasps.empty() || report.suction.status == ContactStatus::kSuction;
   if (report.grasps.empty() && report.suction.status == ContactStatus::kSuction) {
     report.best = report.suction;
   }
-  const std::string hold_reason = "no grasp: " + grasp_reason + "; no suction: " + suction_reason;
+  std::string hold_reason = "no grasp: " + grasp_reason + "; no suction: " + suction_reason;
+  // ---- Press: a grasp up to where the part is captured, the pusher from there. ----
+  if (!held && query.press_end != PressEnd::kNone && options_.allow_press && options_.use_gripper) {
+    std::string press_reason;
+    ContactResult press = SolvePress(query, model, result, &press_reason);
+    result.press_releases = press.press_releases;
+    result.presses_tried = press.presses_tried;
+    if (press.status == ContactStatus::kGrasp) {
+      report.grasps = {press};
+      report.best = std::move(press);
+      held = true;
+      if (stages == Stages::kFirst) return report;
+    } else {
+      hold_reason += "; no press: " + press_reason;
+    }
+  }
   // Reports of the push stage go to report.push; with no hold it is also the best contact.
   const auto finish = [&](ContactResult push, const std::string& push_reason) {
     if (push.status == ContactStatus::kNone) {
@@ -1033,6 +1049,228 @@ ContactResult ContactPlanner::SolvePush(const ContactQuery& query, const PartCon
                           "tried)",
                           result.pushes_tried);
   *reason = push_reason;
+  return result;
+}
+
+// The press stage of Solve (query.press_end set, no hold along the whole motion): the straight
+// stretch of the motion that ends at the assembled pose; release poses along it every press_step,
+// from the assembled pose out, as long as the part is captured there; the grasp up to the farthest
+// of them, and a press point from there whose pusher is clear. When the pusher collides, releases
+// nearer the assembled pose are tried (shorter presses, longer holds), at most four in all.
+ContactResult ContactPlanner::SolvePress(const ContactQuery& query, const PartContactModel& model,
+                                         const ContactResult& counters, std::string* reason) const {
+  ContactResult result = counters;
+  result.status = ContactStatus::kNone;
+  const std::vector<Eigen::Isometry3d>& m = query.motion_W;
+  const std::size_t n = m.size();
+  const bool last = query.press_end == PressEnd::kLast;
+  // Insertion order: position q = 0 is the assembled pose, q + 1 one pose farther along the motion.
+  const auto at = [&](std::size_t q) -> const Eigen::Isometry3d& {
+    return last ? m[n - 1 - q] : m[q];
+  };
+  // The motion's index of the segment between positions q and q + 1.
+  const auto segment_of = [&](std::size_t q) { return last ? n - 2 - q : q; };
+  const auto jump = [&](std::size_t q) {
+    return std::binary_search(query.jumps.begin(), query.jumps.end(), segment_of(q) + 1);
+  };
+  const Eigen::Isometry3d& X_A = at(0);
+  const auto rotated = [&](const Eigen::Isometry3d& X) {
+    return Eigen::AngleAxisd(X_A.linear().transpose() * X.linear()).angle() > 1e-6;
+  };
+  // The straight stretch: segments from the assembled pose that translate along one direction
+  // without turning. d_W is the assembly direction (toward the assembled pose).
+  Eigen::Vector3d d_W = Eigen::Vector3d::Zero();
+  std::vector<double> ends;  // distance from the assembled pose to position q + 1, per segment
+  for (std::size_t q = 0; q + 1 < n; ++q) {
+    if (jump(q) || rotated(at(q + 1))) break;
+    const Eigen::Vector3d t = at(q).translation() - at(q + 1).translation();
+    const double length = t.norm();
+    if (length > 0) {
+      if (d_W.isZero()) {
+        d_W = t / length;
+      } else if (t.dot(d_W) < (1 - 1e-6) * length) {
+        break;
+      }
+    }
+    ends.push_back((ends.empty() ? 0.0 : ends.back()) + length);
+  }
+  if (ends.empty() || ends.back() <= 0) {
+    *reason = "the motion does not end in a straight translation to press along";
+    return result;
+  }
+  const double stretch = ends.back();
+  const double size = model.frame().characteristic_length;
+  const double probe = options_.press_probe * size;
+  const double spacing = std::max(options_.press_step * size, stretch / 64);
+  // Capture: penetration of the static parts at the pose, and with the part moved `probe` across
+  // the press direction, eight directions 45° apart.
+  const Eigen::Vector3d e1 = d_W.unitOrthogonal(), e2 = d_W.cross(e1);
+  std::vector<Eigen::Vector3d> sideways;
+  for (int k = 0; k < 8; ++k) {
+    const double a = k * std::numbers::pi / 4;
+    sideways.push_back(std::cos(a) * e1 + std::sin(a) * e2);
+  }
+  const Eigen::AlignedBox3d part_box = query.part->part().mesh.Bounds();
+  const auto depth = [&](const Eigen::Isometry3d& X) {
+    Eigen::AlignedBox3d box = geometry::TransformedBox(part_box, X);
+    box.min().array() -= probe;
+    box.max().array() += probe;
+    double deepest = 0;
+    for (const Obstacle& o : query.obstacles) {
+      if (o.part == nullptr) continue;
+      if (!box.intersects(geometry::TransformedBox(o.part->part().mesh.Bounds(), o.X_WO))) continue;
+      deepest =
+          std::max(deepest, geometry::PenetrationDepth(*query.part, X, *o.part, o.X_WO, 1024));
+    }
+    return deepest;
+  };
+  const auto captured = [&](const Eigen::Isometry3d& X) {
+    const double base = depth(X);
+    for (const Eigen::Vector3d& u : sideways) {
+      Eigen::Isometry3d Y = X;
+      Y.translation() += probe * u;
+      if (depth(Y) < base + 0.25 * probe) return false;
+    }
+    return true;
+  };
+  const auto release_at = [&](double s) {
+    Eigen::Isometry3d X = X_A;
+    X.translation() -= s * d_W;
+    return X;
+  };
+  std::vector<double> releases;  // captured release distances, nearest first
+  for (double s = spacing; s <= stretch * (1 + 1e-9) && releases.size() < 64; s += spacing) {
+    if (!captured(release_at(std::min(s, stretch)))) break;
+    releases.push_back(std::min(s, stretch));
+  }
+  result.press_releases = releases.size();
+  if (releases.empty()) {
+    *reason = fmt::format(
+        "the part is not captured {:.3g} from its assembled pose (moved {:.3g} sideways it does "
+        "not press into a static part)",
+        spacing, probe);
+    return result;
+  }
+
+  const Eigen::Isometry3d& X_WP0 = m.front();
+  const Eigen::Vector3d d_P = X_A.linear().transpose() * d_W;
+  const double cone = 1.0 / std::sqrt(1.0 + gripper_.mu * gripper_.mu);
+  const geometry::SurfaceSamples& samples = model.samples();
+  std::vector<std::size_t> points;  // samples where a force along d_P is inside the cone
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (-samples.normals[i].dot(d_P) >= cone) points.push_back(i);
+  }
+  const Eigen::Vector3d com = model.frame().center_of_mass;
+  const auto arm = [&](std::size_t i) { return (samples.points[i] - com).cross(d_P).norm(); };
+  std::stable_sort(points.begin(), points.end(),
+                   [&](std::size_t a, std::size_t b) { return arm(a) < arm(b); });
+  if (points.empty()) {
+    *reason = fmt::format(
+        "no surface point where a press along the insertion is inside the "
+        "friction cone (μ = {:g})",
+        gripper_.mu);
+    return result;
+  }
+
+  std::string last_reason;
+  const std::size_t r = releases.size();
+  const std::vector<std::size_t> tries = {r - 1, (3 * r) / 4, r / 2, r / 4};
+  std::size_t previous = r;
+  for (std::size_t t : tries) {
+    if (t >= previous) continue;
+    previous = t;
+    const double s = releases[t];
+    const Eigen::Isometry3d X_R = release_at(s);
+    // The segment (motion order) holding the release pose, and the grasp's motion up to it.
+    std::size_t q = 0;
+    while (q + 1 < ends.size() && ends[q] < s) ++q;
+    const std::size_t segment = segment_of(q);
+    ContactQuery hold = query;
+    hold.press_end = PressEnd::kNone;
+    hold.holds_only = true;
+    hold.motion_W.clear();
+    hold.jumps.clear();
+    if (last) {
+      hold.motion_W.assign(m.begin(), m.begin() + static_cast<long>(segment) + 1);
+      hold.motion_W.push_back(X_R);
+      for (std::size_t k : query.jumps) {
+        if (k <= segment) hold.jumps.push_back(k);
+      }
+    } else {
+      hold.motion_W.push_back(X_R);
+      hold.motion_W.insert(hold.motion_W.end(), m.begin() + static_cast<long>(segment) + 1,
+                           m.end());
+      for (std::size_t k : query.jumps) {
+        if (k > segment + 1) hold.jumps.push_back(k - segment);
+      }
+    }
+    ContactResult counts;
+    const internal::MotionContext hold_motion = PrepareMotion(hold, model, &counts);
+    std::string grasp_reason;
+    std::vector<ContactResult> grasps =
+        SolveGrasps(hold, model, hold_motion, 1, &counts, &grasp_reason);
+    if (grasps.empty()) {
+      // A release nearer the assembled pose only makes the grasp's motion longer.
+      *reason = fmt::format(
+          "no grasp holds the part up to {:.3g} from its assembled pose, where "
+          "it is captured ({})",
+          s, grasp_reason);
+      if (!last_reason.empty()) *reason = last_reason + "; " + *reason;
+      return result;
+    }
+    // The press: the pusher at the point, rigidly with the part from X_R to the assembled pose.
+    ContactQuery press = query;
+    press.motion_W = {X_R, X_A};
+    press.jumps.clear();
+    ContactResult press_counts;
+    const internal::MotionContext press_motion = PrepareMotion(press, model, &press_counts);
+    std::vector<Verdict> verdicts;
+    const std::vector<std::size_t> found = FeasibleInOrder(
+        [&](std::size_t end) { return std::min(end, points.size()); },
+        [&](std::size_t c) {
+          const std::size_t i = points[c];
+          const std::vector<Solid> tool = {
+              {&shapes_->pusher, &shapes_->pusher_mesh,
+               PusherPose(samples.points[i], samples.normals[i], gripper_)}};
+          return CheckTool(tool, press_motion, [&] {
+            return model.PusherHitsPart(i, [&] { return HitsPart(tool, *query.part); });
+          });
+        },
+        [](std::size_t) { return true; }, 1, &verdicts);
+    result.presses_tried += verdicts.size();
+    if (found.empty()) {
+      last_reason = fmt::format(
+          "released {:.3g} from its assembled pose, every press point's "
+          "pusher collides ({} tried)",
+          s, verdicts.size());
+      continue;
+    }
+    const std::size_t i = points[found.front()];
+    ContactResult grasp = std::move(grasps.front());
+    // The grasp's world data at the query's first pose, as for any result.
+    grasp.points_W.clear();
+    grasp.normals_W.clear();
+    for (std::size_t c = 0; c < grasp.points_P.size(); ++c) {
+      grasp.points_W.push_back(X_WP0 * grasp.points_P[c]);
+      grasp.normals_W.push_back(X_WP0.linear() * grasp.normals_P[c]);
+    }
+    grasp.X_WG = X_WP0 * grasp.X_PG;
+    grasp.approach_W = grasp.X_WG.linear().col(2);
+    Press p;
+    p.segment = segment;
+    p.X_WP_release = X_R;
+    p.length = s;
+    p.point_P = samples.points[i];
+    p.normal_P = samples.normals[i];
+    p.force_P = model.mass() * d_P;
+    grasp.press = p;
+    grasp.press_releases = result.press_releases;
+    grasp.presses_tried = result.presses_tried;
+    grasp.motion_poses = hold_motion.poses.size() + press_motion.poses.size();
+    *reason = "";
+    return grasp;
+  }
+  *reason = last_reason;
   return result;
 }
 

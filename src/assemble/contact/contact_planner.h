@@ -23,7 +23,9 @@
 /// pusher) and a vacuum suction cup, each optional. Grasps are antipodal pairs ranked by
 /// Ferrari–Canny, suction holds are surface points where the cup seals, ranked by how much of the
 /// cup's holding capacity the part's weight uses; both are filtered by collision along the whole
-/// motion. When no hold survives, one push point from the friction-cone problem (1) of the paper.
+/// motion. When no hold survives the whole motion, a grasp that lets go where the part is already
+/// captured by its bore, pocket or shaft, and the pusher presses it home (a press); else one push
+/// point from the friction-cone problem (1) of the paper.
 namespace assemble::contact {
 
 namespace internal {
@@ -57,6 +59,17 @@ struct ContactOptions {
   double max_push_residual = 0.1;
   /// λ of the push relaxation, relative to ‖W‖² (picks the least force among near-equal fits).
   double push_regularization = 1e-4;
+  /// Let a grasp hand the part over to a press at the end of an insertion (ContactQuery::
+  /// press_end) when no hold survives the whole motion.
+  bool allow_press = true;
+  /// The capture test's sideways probe, as a fraction of the part's characteristic length (the
+  /// largest distance from its centre of mass to a vertex): a part is captured where moving it
+  /// this far across the press direction, in any of eight directions 45° apart, makes it
+  /// penetrate the static parts by at least a quarter of the probe more than where it is (a bore,
+  /// pocket or shaft confines it to less than three quarters of the probe).
+  double press_probe = 0.2;
+  /// Spacing of the release poses tried along the press stretch, as a fraction of the same length.
+  double press_step = 0.05;
   /// Poses along a motion are checked so that no point of the gripper moves more than this
   /// fraction of the finger thickness between two checks.
   double motion_step_fraction = 0.5;
@@ -70,7 +83,15 @@ struct ContactOptions {
 struct Obstacle {
   const geometry::CollisionMesh* mesh = nullptr;
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  /// The obstacle's part, for the press's capture test (penetration depths on its signed distance
+  /// field); an obstacle without it never captures a part.
+  const geometry::PartGeometry* part = nullptr;
 };
+
+/// Which end of a query's motion is the assembled pose, where a grasp may hand the part over to a
+/// press: none (no press), the first pose (a removal path, as the sequence level asks) or the last
+/// (a plan's path from the table).
+enum class PressEnd { kNone, kFirst, kLast };
 
 /// One question: how can `part` be held or pushed along `motion_W`?
 struct ContactQuery {
@@ -86,8 +107,9 @@ struct ContactQuery {
   /// to motion_W[k] is not known (a pick and an insertion checked before the free-space motion
   /// between them is planned), so it is not checked and no push is sought.
   std::vector<std::size_t> jumps;
-  /// Only holds (grasps and suction) are sought, no push.
+  /// Only holds (grasps and suction, also a grasp that hands over to a press) are sought, no push.
   bool holds_only = false;
+  PressEnd press_end = PressEnd::kNone;
 };
 
 /// The options with metres_per_unit set from the assembly's units (when it is 0).
@@ -95,6 +117,24 @@ ContactOptions ForAssembly(ContactOptions options, const geometry::Assembly& ass
 
 enum class ContactStatus { kGrasp, kSuction, kPush, kNone };
 const char* ToString(ContactStatus status);  ///< "grasp", "suction", "push", "none"
+
+/// The end of an insertion pressed home (ContactPlanner: a grasp's second half). The grasp holds
+/// the part from the motion's far end to the release pose and lets go there, where the part is
+/// captured (ContactOptions::press_probe); the gripper's pusher then presses it along a straight
+/// translation to the assembled pose.
+struct Press {
+  /// The release pose lies on the motion's segment motion_W[segment] → motion_W[segment + 1]
+  /// (it may be either end).
+  std::size_t segment = 0;
+  Eigen::Isometry3d X_WP_release = Eigen::Isometry3d::Identity();
+  double length = 0;  ///< the distance pressed (length units)
+  /// The push point and its outward normal (part frame); the force on the part: along the
+  /// assembly direction, the part's mass in magnitude (the push's scale), inside the point's
+  /// friction cone.
+  Eigen::Vector3d point_P = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal_P = Eigen::Vector3d::Zero();
+  Eigen::Vector3d force_P = Eigen::Vector3d::Zero();
+};
 
 /// The best feasible contact for a query, or why there is none.
 struct ContactResult {
@@ -119,6 +159,9 @@ struct ContactResult {
   Eigen::Vector3d force_W = Eigen::Vector3d::Zero();
   Eigen::Vector3d force_P = Eigen::Vector3d::Zero();
   double quality = 0;  ///< grasp: ε; suction: 1 − utilisation; push: the residual ‖G F − W‖ / ‖W‖
+  /// Grasp only: set when the grasp lets go before the assembled pose and a press finishes the
+  /// insertion (the grasp is then collision-free only on the motion up to the release pose).
+  std::optional<Press> press;
   // What was tried, in ranking order up to the winner (so the counts do not depend on threads).
   /// The part's antipodal pairs before the ε > 0 test (PartContactModel::pair_candidates).
   std::size_t grasp_pairs = 0;
@@ -135,6 +178,8 @@ struct ContactResult {
   std::size_t pushes_in_residual = 0;  ///< of those, within max_push_residual
   std::size_t pushes_tried = 0;        ///< collision-checked
   std::size_t pushes_rejected = 0;     ///< of those, the pusher collides
+  std::size_t press_releases = 0;      ///< release poses where the part is captured
+  std::size_t presses_tried = 0;       ///< press points collision-checked
   std::size_t motion_poses = 0;        ///< poses checked along the motion
   double motion_step = 0;              ///< the largest gripper-point travel between two of them
 };
@@ -257,7 +302,9 @@ class PartContactModel {
 /// any pose along the densified motion; else the suction hold of least utilisation (then sample
 /// index; over every cup of the cell, the least utilisation, then the first cup) whose cup seals
 /// and holds the part's weight at every pose and whose solids
-/// (SuctionSolids) clear the part, the table and the static parts along the motion; else the push
+/// (SuctionSolids) clear the part, the table and the static parts along the motion; else, for a
+/// query with a press end, a grasp that holds up to a release pose where the part is captured and
+/// a press point whose pusher is collision-free from there to the assembled pose; else the push
 /// point of least residual (then least force, then sample index) within max_push_residual whose
 /// pusher (PusherShape at PusherPose) is collision-free along the motion. Without the gripper
 /// there are no grasps and no pushes; without a suction cup no suction holds. Per-part models are
@@ -280,8 +327,8 @@ class ContactPlanner {
   const PartContactModel& Model(const geometry::PartGeometry& part) const;
   /// Parts whose model has been asked for so far (each is built once, on first use).
   std::size_t models() const;
-  /// The first feasible contact in the order grasp, suction, push (the first a tool of the cell
-  /// finds: the sequence level's isExec).
+  /// The first feasible contact in the order grasp, suction, grasp with a press, push (the first a
+  /// tool of the cell finds: the sequence level's isExec).
   ContactResult Plan(const ContactQuery& query) const;
   /// The best hold of each tool of the cell (`grasps`: at most one; `suction`), and the push
   /// only when neither holds; `best` as Plan. For choosing a tool per step by HoldScore.
@@ -306,6 +353,8 @@ class ContactPlanner {
   ContactResult SolvePush(const ContactQuery& query, const PartContactModel& model,
                           const internal::MotionContext& motion, const ContactResult& counters,
                           std::string* reason) const;
+  ContactResult SolvePress(const ContactQuery& query, const PartContactModel& model,
+                           const ContactResult& counters, std::string* reason) const;
   struct Slot;
   struct Shapes;
   ContactOptions options_;

@@ -45,11 +45,12 @@ contact::ContactQuery ContactExecutabilityCheck::Query(std::size_t part, PartSet
   if (query.motion_W.empty()) query.motion_W.push_back(assembly_.part(part).X_WP);
   for (std::size_t other : Members(others & ~Bit(part))) {
     if (other >= assembly_.num_parts()) continue;
-    query.obstacles.push_back(
-        {&assembly_.geometry(other).collision_mesh(), assembly_.part(other).X_WP});
+    query.obstacles.push_back({&assembly_.geometry(other).collision_mesh(),
+                               assembly_.part(other).X_WP, &assembly_.geometry(other)});
   }
   query.table_height = table_height_;
   query.up = assembly_.up();
+  query.press_end = contact::PressEnd::kFirst;  // the removal starts at the assembled pose
   return query;
 }
 

@@ -10,6 +10,7 @@
 #include <numeric>
 #include <string>
 
+#include "assemble/common/error.h"
 #include "assemble/common/log.h"
 #include "assemble/common/timer.h"
 #include "assemble/contact/grasp.h"
@@ -32,6 +33,16 @@ PlanContact ToPlanContact(const contact::ContactResult& c,
       pc.kind = PlanContact::Kind::kGrasp;
       pc.quality = c.quality;
       pc.X_PG = c.X_PG;
+      if (c.press) {
+        PlanPress press;
+        press.segment = c.press->segment;
+        press.X_WP_release = c.press->X_WP_release;
+        press.length = c.press->length;
+        press.point_P = c.press->point_P;
+        press.normal_P = c.press->normal_P;
+        press.force_P = c.press->force_P;
+        pc.press = press;
+      }
       break;
     case contact::ContactStatus::kSuction:
       pc.kind = PlanContact::Kind::kSuction;
@@ -152,6 +163,29 @@ void ChooseTools(const geometry::Assembly& assembly, const contact::ContactPlann
       plan->steps[k].contact = ToPlanContact(chosen, contacts);
     }
     pick = from[k][pick];
+  }
+}
+
+// A press's release pose put into the step's path (PlanPress::from); the path's shape does not
+// change, as the pose lies on the segment it names.
+void InsertReleasePose(PlanStep* step) {
+  if (!step->contact.press) return;
+  PlanPress& press = *step->contact.press;
+  std::vector<Eigen::Isometry3d>& path = step->path;
+  ASSEMBLE_THROW_UNLESS(press.segment + 1 < path.size(), "press on segment {} of a {}-pose path",
+                        press.segment, path.size());
+  const auto at = [&](std::size_t i) {
+    return (path[i].translation() - press.X_WP_release.translation()).norm() <=
+           1e-9 * (1 + path[i].translation().norm());
+  };
+  if (at(press.segment)) {
+    press.from = press.segment;
+  } else if (at(press.segment + 1)) {
+    press.from = press.segment + 1;
+  } else {
+    press.from = press.segment + 1;
+    path.insert(path.begin() + static_cast<long>(press.from), press.X_WP_release);
+    if (step->insertion_start >= press.from) ++step->insertion_start;
   }
 }
 
@@ -400,6 +434,7 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     query.motion_W = {X_rest, lifted};
     query.jumps = {2};  // from the lift to the insertion: the free-space motion, not planned yet
     query.holds_only = true;
+    query.press_end = contact::PressEnd::kLast;
     const std::size_t k = position[part];
     const std::vector<Eigen::Isometry3d>& removal = sequence.removal_paths[k];
     if (removal.empty()) {
@@ -417,7 +452,8 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     }
     for (std::size_t j = 0; j < k; ++j) {
       const std::size_t q = sequence.order[j];
-      query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), assembly.part(q).X_WP});
+      query.obstacles.push_back(
+          {&assembly.geometry(q).collision_mesh(), assembly.part(q).X_WP, &assembly.geometry(q)});
     }
     query.table_height = table.height;
     query.up = table.up_W;
@@ -514,8 +550,10 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
     contact::ContactQuery query;
     query.part = &assembly.geometry(step.part);
     query.motion_W = step.path;
+    query.press_end = contact::PressEnd::kLast;
     for (std::size_t q : m.static_parts) {
-      query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), assembly.part(q).X_WP});
+      query.obstacles.push_back(
+          {&assembly.geometry(q).collision_mesh(), assembly.part(q).X_WP, &assembly.geometry(q)});
     }
     for (std::size_t q : m.resting_parts) {
       query.obstacles.push_back({&assembly.geometry(q).collision_mesh(), plan.X_WP_rest[q]});
@@ -624,6 +662,7 @@ PipelineResult RunPipeline(const geometry::Assembly& assembly, Sequencer& sequen
   plan.times.contact_ms += clock.ElapsedMs();
 
   ChooseTools(assembly, contacts, &plan, &result.steps);
+  for (PlanStep& step : plan.steps) InsertReleasePose(&step);
   plan.suction = contacts.suction();
   plan.has_gripper = contact_options.use_gripper;
   plan.density = contact_options.density;

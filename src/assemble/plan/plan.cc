@@ -74,6 +74,13 @@ json ContactJson(const PlanContact& c) {
     j["normals"] = {internal::ToJson(c.normals_P[0]), internal::ToJson(c.normals_P[1])};
     j["quality"] = c.quality;
     j["gripper_pose"] = internal::PoseToJson(c.X_PG);
+    if (c.press) {
+      j["press"] = {{"from", c.press->from},
+                    {"length", c.press->length},
+                    {"point", internal::ToJson(c.press->point_P)},
+                    {"normal", internal::ToJson(c.press->normal_P)},
+                    {"force", internal::ToJson(c.press->force_P)}};
+    }
   } else if (c.kind == PlanContact::Kind::kSuction && !c.points_P.empty() && !c.normals_P.empty()) {
     j["point"] = internal::ToJson(c.points_P[0]);
     j["normal"] = internal::ToJson(c.normals_P[0]);

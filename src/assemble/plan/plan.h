@@ -16,6 +16,21 @@
 namespace assemble::plan {
 
 /// Where the robot touches the moving part. Points, normals and the force are in the part frame.
+/// The end of a grasped insertion pressed home: the gripper lets go at path[from] (the release
+/// pose, where the part is already captured by its bore, pocket or shaft) and its pusher presses
+/// the part along the straight rest of the path to the assembled pose.
+struct PlanPress {
+  std::size_t from = 0;  ///< index of the release pose in the step's path
+  /// Before the release pose is put into the path (RunPipeline does): the path segment it lies
+  /// on, path[segment] → path[segment + 1], and the pose.
+  std::size_t segment = 0;
+  Eigen::Isometry3d X_WP_release = Eigen::Isometry3d::Identity();
+  double length = 0;                                   ///< the distance pressed
+  Eigen::Vector3d point_P = Eigen::Vector3d::Zero();   ///< where the pusher presses (part frame)
+  Eigen::Vector3d normal_P = Eigen::Vector3d::Zero();  ///< outward surface normal there
+  Eigen::Vector3d force_P = Eigen::Vector3d::Zero();   ///< along the insertion, into the part
+};
+
 struct PlanContact {
   enum class Kind { kNone, kGrasp, kSuction, kPush };
   Kind kind = Kind::kNone;
@@ -32,6 +47,8 @@ struct PlanContact {
   /// Grasp only: the gripper frame G in the part frame (fingers close along G's y axis, approach
   /// along its z axis), for finger checks.
   Eigen::Isometry3d X_PG = Eigen::Isometry3d::Identity();
+  /// Grasp only: the grasp hands over to a press before the assembled pose.
+  std::optional<PlanPress> press;
   std::string status;   ///< why there is no contact, or how it was chosen
 };
 const char* ToString(PlanContact::Kind kind);  ///< "none", "grasp", "suction", "push"

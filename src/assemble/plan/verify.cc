@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -297,6 +298,84 @@ Isometry3d CheckRegrasp(const json& regrasp, const std::string& where, const Ver
   return X_place;
 }
 
+// A grasp's press (contact.press): the path from press.from on is one straight translation, the
+// force points along it and into the part's friction cone (the push checks, run on that piece
+// by the caller), and the part is captured where the gripper lets go: moved a fifth of its
+// radius across the press direction, in any of eight directions 45° apart, it penetrates the
+// static parts by at least a tenth of that more than where it is (this checker's depths come
+// from MeshPenetrationDepth, not the planner's signed distance fields, and a looser threshold
+// than the planner's quarter). Returns the release index and, in *press_contact, the piece's
+// contact as a push; nullopt when the press cannot be checked (reported).
+std::optional<std::size_t> CheckPress(const json& press, const std::string& where,
+                                      const std::vector<Isometry3d>& path, const VerifyPart& part,
+                                      const std::vector<VerifyPart>& parts,
+                                      const std::set<std::size_t>& statics, double mu,
+                                      double pose_tolerance, double surface_tolerance,
+                                      const std::function<void(int, std::string)>& report,
+                                      json* press_contact) {
+  const json& from_json = Field(press, "from", where);
+  ASSEMBLE_INPUT_UNLESS(from_json.is_number_unsigned(), "{}.from: expected a path index", where);
+  const std::size_t from = from_json.get<std::size_t>();
+  if (from + 1 >= path.size()) {
+    report(-1, fmt::format("the press starts at pose {}, not before the path's last pose ({})",
+                           from, path.size() - 1));
+    return std::nullopt;
+  }
+  const Vector3d force =
+      io::internal::Vector3FromJson(Field(press, "force", where), where + ".force");
+  *press_contact = {{"kind", "push"},
+                    {"mu", mu},
+                    {"point", Field(press, "point", where)},
+                    {"normal", Field(press, "normal", where)},
+                    {"force", press["force"]}};
+  // One straight translation, no turn.
+  const Isometry3d& X_R = path[from];
+  const Vector3d travel = path.back().translation() - X_R.translation();
+  if (!(travel.norm() > pose_tolerance)) {
+    report(static_cast<int>(from), "the press does not move the part");
+    return std::nullopt;
+  }
+  const Vector3d d_W = travel.normalized();
+  for (std::size_t i = from + 1; i < path.size(); ++i) {
+    const Vector3d t = path[i].translation() - X_R.translation();
+    if (Angle(path[i], X_R) > 1e-6 || (t - t.dot(d_W) * d_W).norm() > pose_tolerance) {
+      report(static_cast<int>(i), "the press is not one straight translation");
+      return std::nullopt;
+    }
+  }
+  const Vector3d d_P = X_R.linear().transpose() * d_W;
+  if (!(force.norm() > 0) || force.normalized().dot(d_P) < std::cos(1e-3)) {
+    report(static_cast<int>(from), "the press force does not point along the press");
+  }
+  // Captured at the release pose.
+  const double probe = 0.2 * part.radius;
+  const auto depth = [&](const Isometry3d& X) {
+    double deepest = 0;
+    for (std::size_t q : statics) {
+      deepest = std::max(deepest, geometry::MeshPenetrationDepth(part.body, X, parts[q].body,
+                                                                 parts[q].X_WP, surface_tolerance));
+    }
+    return deepest;
+  };
+  const double base = depth(X_R);
+  const Vector3d e1 = d_W.unitOrthogonal(), e2 = d_W.cross(e1);
+  for (int k = 0; k < 8; ++k) {
+    const double a = k * std::numbers::pi / 4;
+    Isometry3d Y = X_R;
+    Y.translation() += probe * (std::cos(a) * e1 + std::sin(a) * e2);
+    const double moved = depth(Y);
+    if (moved < base + 0.1 * probe) {
+      report(static_cast<int>(from),
+             fmt::format("the part is not captured where the gripper lets go: moved {:.3g} "
+                         "sideways it penetrates the static parts by {:.3g} (at the release pose "
+                         "{:.3g})",
+                         probe, moved, base));
+      break;
+    }
+  }
+  return from;
+}
+
 }  // namespace
 
 VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOptions& options) {
@@ -514,7 +593,9 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
 
     // The contact and the path, interpolated: the part and its tool against the statics and
     // the table (the step's own motion, and a regrasp's turn before it).
-    const auto check_path = [&](const std::vector<Isometry3d>& motion_path, const json& contact) {
+    // `offset`: the index in the step's path of motion_path's first pose (for messages).
+    const auto check_path = [&](const std::vector<Isometry3d>& motion_path, const json& contact,
+                                std::size_t offset) {
       // Contact.
       const std::string kind = contact.value("kind", "none");
       const double mu = contact.value("mu", 0.2);
@@ -603,7 +684,8 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
         for (int j = (i == 0 ? 0 : 1); j <= pieces; ++j) {
           const Isometry3d X = Lerp(a, b, static_cast<double>(j) / pieces);
           ++report.poses_checked;
-          const int pose = static_cast<int>(j == pieces && i + 1 < motion_path.size() ? i + 1 : i);
+          const int pose =
+              static_cast<int>(offset + (j == pieces && i + 1 < motion_path.size() ? i + 1 : i));
           if (!reported_table && LowestAlong(part.mesh, X, up) < table - tolerance) {
             violation(s, pose,
                       fmt::format("the part goes {:.4g} below the table",
@@ -646,13 +728,31 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
     };
     if (!turn.empty()) {
       const std::size_t before_turn = report.violations.size();
-      check_path(turn, turn_contact);
+      check_path(turn, turn_contact, 0);
       for (std::size_t v = before_turn; v < report.violations.size(); ++v) {
         report.violations[v].what = "during the regrasp: " + report.violations[v].what;
         report.violations[v].pose = -1;
       }
     }
-    check_path(path, step.value("contact", json::object()));
+    // A grasp that hands over to a press: the grasp up to the release pose, the pusher from there.
+    const json contact = step.value("contact", json::object());
+    if (contact.value("kind", "") == "grasp" && contact.contains("press")) {
+      json press_contact;
+      const std::optional<std::size_t> from = CheckPress(
+          contact["press"], context + ".contact.press", path, part, parts, statics,
+          contact.value("mu", 0.2), pose_tolerance, surface_tolerance, report_step, &press_contact);
+      if (from) {
+        json grasp = contact;
+        grasp.erase("press");
+        check_path(
+            std::vector<Isometry3d>(path.begin(), path.begin() + static_cast<long>(*from) + 1),
+            grasp, 0);
+        check_path(std::vector<Isometry3d>(path.begin() + static_cast<long>(*from), path.end()),
+                   press_contact, *from);
+      }
+    } else {
+      check_path(path, contact, 0);
+    }
   }
   return report;
 }

@@ -2,7 +2,9 @@
 // libjs-three r111, global THREE, and its examples/js OrbitControls). Static page: the plan and
 // the meshes come from plan-data.js (window.ASSEMBLE_PLAN), so it works from file:// as well as
 // from a web server, offline. Each step draws the tool that holds the part (the plan's gripper
-// or suction cup, as the planner models it), moving with it.
+// or suction cup, as the planner models it), moving with it; a grasp with a press
+// (contact.press) draws the fingers up to the path index where the part is released, and from
+// there the gripper's pusher that presses it home.
 (function () {
   'use strict';
 
@@ -151,6 +153,42 @@
                     along('flange', flange, cup.flange_radius, cup.flange_thickness)];
     const valid = solids.every(function (c) { return c.radius > 0 && c.length > 0; });
     return valid ? solids : null;
+  }
+
+  // A grasp's press (contact.press): the gripper lets go at path index `from` and its pusher
+  // presses the part home along path[from ..]. {from, point, normal (unit), force, length}, or
+  // null when the contact has none or any field is bad (then the grasp holds the whole path).
+  function pressOf(contact, pathLength) {
+    const press = contact && contact.kind === 'grasp' ? contact.press : null;
+    if (!press || typeof press !== 'object' || !Number.isInteger(press.from) || press.from < 0 ||
+        press.from >= pathLength || !isVector(press.point) || !isVector(press.normal) ||
+        !isVector(press.force) || typeof press.length !== 'number' ||
+        !Number.isFinite(press.length) || press.length < 0) {
+      return null;
+    }
+    const normal = new THREE.Vector3().fromArray(press.normal);
+    if (!(normal.length() > 0) || !(new THREE.Vector3().fromArray(press.force).length() > 0)) {
+      return null;
+    }
+    return { from: press.from, point: press.point, normal: normal.normalize().toArray(),
+             force: press.force, length: press.length };
+  }
+
+  // contact::PusherPose and PusherShape: the pusher, a cylinder of pusher_radius and
+  // pusher_length along the outward normal, from standoff to standoff + pusher_length behind
+  // the point. null when the plan's gripper lacks its lengths.
+  function pusherSolids(point, normal, g) {
+    if (!g || !finiteNumbers([g.pusher_radius, g.pusher_length, g.standoff]) ||
+        !(g.pusher_radius > 0) || !(g.pusher_length > 0)) {
+      return null;
+    }
+    const n = new THREE.Vector3().fromArray(normal).normalize();
+    return [{ solid: 'pusher', shape: 'cylinder', radius: g.pusher_radius,
+              length: g.pusher_length,
+              position: new THREE.Vector3().fromArray(point)
+                  .add(n.clone().multiplyScalar(g.standoff + g.pusher_length / 2)),
+              quaternion: new THREE.Quaternion().setFromUnitVectors(
+                  new THREE.Vector3(0, 0, 1), n) }];
   }
 
   // The suction cup a contact uses: plan.suction_cups[contact.cup] (plans before the cup
@@ -355,7 +393,8 @@
         } else {
           geometry = new THREE.CylinderBufferGeometry(s.radius, s.radius, s.length, 32);
           geometry.rotateX(Math.PI / 2);  // three's cylinders run along y; the tool's along z
-          material = s.solid === 'cup' ? toolMaterials.cup : toolMaterials.stem;
+          material = s.solid === 'cup' ? toolMaterials.cup
+                     : s.solid === 'pusher' ? toolMaterials.gripper : toolMaterials.stem;
         }
         const mesh = new THREE.Mesh(geometry, material);
         mesh.position.copy(s.position);
@@ -368,7 +407,45 @@
       });
     }
 
-    function contactGroup(contact) {
+    // A push's force arrow: along the force, ending `gap` short of the point.
+    function forceArrow(point, force, gap) {
+      const dir = new THREE.Vector3().fromArray(force).normalize();
+      const length = 0.15 * size;
+      const origin = new THREE.Vector3().fromArray(point)
+          .sub(dir.clone().multiplyScalar(length + gap));
+      return new THREE.ArrowHelper(dir, origin, length, COLORS.contact, 0.3 * length,
+                                   0.15 * length);
+    }
+
+    // The markers and the tool of a contact, in the part frame. With a press (pressOf), two
+    // groups: 'hold' (the grasp, as without one) and 'press' (the press point, its force arrow
+    // and the pusher, drawn as a push's), of which show() draws one.
+    function contactGroup(contact, press) {
+      if (press) {
+        const group = new THREE.Group();
+        const hold = contactGroup(contact, null);
+        hold.name = 'hold';
+        group.add(hold);
+        const pressing = new THREE.Group();
+        pressing.name = 'press';
+        const sphere = new THREE.SphereBufferGeometry(markerRadius, 16, 12);
+        const s = new THREE.Mesh(sphere, new THREE.MeshBasicMaterial({ color: COLORS.contact }));
+        s.position.fromArray(press.point);
+        pressing.add(s);
+        pressing.add(forceArrow(press.point, press.force, markerRadius));
+        const solids = pusherSolids(press.point, press.normal, plan.gripper);
+        if (solids) {
+          const pusher = new THREE.Group();
+          pusher.name = 'tool';
+          toolMeshes({ tool: 'pusher', solids: solids }).forEach(function (mesh) {
+            mesh.userData.tool.press = true;
+            pusher.add(mesh);
+          });
+          pressing.add(pusher);
+        }
+        group.add(pressing);
+        return group;
+      }
       const group = new THREE.Group();
       if (!contact || !contact.kind || contact.kind === 'none') return group;
       const tool = toolFor(contact, plan);
@@ -390,12 +467,7 @@
             points.map(function (p) { return new THREE.Vector3().fromArray(p); }));
         group.add(new THREE.Line(line, new THREE.LineBasicMaterial({ color: COLORS.contact })));
       } else if (contact.kind === 'push' && isVector(contact.force) && isVector(contact.point)) {
-        const dir = new THREE.Vector3().fromArray(contact.force).normalize();
-        const length = 0.15 * size;
-        const origin = new THREE.Vector3().fromArray(contact.point)
-            .sub(dir.clone().multiplyScalar(length + radius));
-        group.add(new THREE.ArrowHelper(dir, origin, length, COLORS.contact, 0.3 * length,
-                                        0.15 * length));
+        group.add(forceArrow(contact.point, contact.force, radius));
       }
       if (tool) {
         const solids = new THREE.Group();
@@ -438,14 +510,32 @@
     }
     const prepared = plan.steps.map(preparePath);
 
-    function poseAt(k, t) {
+    // Where the animation is along step k's path at t in [0, 1]: between poses i - 1 and i, a
+    // fraction u of the way (i = 1, u = 0 on a one-pose path).
+    function pathAt(k, t) {
       const path = prepared[k];
-      if (path.poses.length === 1) return path.poses[0];
+      if (path.poses.length === 1) return { i: 1, u: 0 };
       const s = Math.max(0, Math.min(1, t)) * path.total;
       let i = 1;
       while (i < path.lengths.length - 1 && path.lengths[i] < s) ++i;
       const span = path.lengths[i] - path.lengths[i - 1];
-      const u = span > 0 ? (s - path.lengths[i - 1]) / span : 1;
+      return { i: i, u: span > 0 ? (s - path.lengths[i - 1]) / span : 1 };
+    }
+
+    // The path index (fractional) at t, and whether step k's press (if any) is on there: from
+    // index press.from to the end.
+    function pathIndexAt(k, t) {
+      const at = pathAt(k, t);
+      return at.i - 1 + at.u;
+    }
+    function pressingAt(k, t) {
+      return presses[k] !== null && pathIndexAt(k, t) >= presses[k].from - 1e-9;
+    }
+
+    function poseAt(k, t) {
+      const path = prepared[k];
+      if (path.poses.length === 1) return path.poses[0];
+      const at = pathAt(k, t), i = at.i, u = at.u;
       const a = path.poses[i - 1], b = path.poses[i];
       const q = new THREE.Quaternion();
       THREE.Quaternion.slerp(a.q, b.q, q, u);
@@ -457,6 +547,9 @@
     let current = 0, progress = 1, playing = false;
     const order = plan.sequence;
     const stepOverlays = [];  // per plan step: {markers, path}, built when first shown
+    const presses = plan.steps.map(function (step) {  // per plan step: pressOf or null
+      return pressOf(step.contact, step.path.length);
+    });
 
     // A regrasp (step.regrasp): a ghost of the part where it is put down to be picked again, with
     // the hold that turned it there, and the turn's path.
@@ -469,7 +562,7 @@
       ghost.position.copy(at.p);
       ghost.quaternion.copy(at.q);
       group.add(ghost);
-      const held = contactGroup(step.regrasp.contact);
+      const held = contactGroup(step.regrasp.contact, null);
       held.position.copy(at.p);
       held.quaternion.copy(at.q);
       held.traverse(function (node) { if (node.userData && node.userData.tool) node.userData.tool.regrasp = true; });
@@ -524,15 +617,21 @@
             return o.centroid.clone().applyQuaternion(x.q).add(x.p);
           }));
           stepOverlays[k] = {
-            markers: contactGroup(step.contact),
+            markers: contactGroup(step.contact, presses[k]),
             path: new THREE.Line(line, new THREE.LineBasicMaterial({ color: COLORS.path })),
             regrasp: step.regrasp ? regraspGroup(step) : null,
           };
         }
         if (stepOverlays[k].regrasp) overlay.add(stepOverlays[k].regrasp);
         const markers = stepOverlays[k].markers;
-        const solids = markers.getObjectByName('tool');
-        if (solids) solids.visible = toolsShown();
+        const press = presses[k];
+        // With a press: the grasp before path index press.from, the pusher from there on.
+        const pressing = pressingAt(k, progress);
+        markers.traverse(function (node) {
+          if (node.name === 'tool') node.visible = toolsShown();
+          else if (node.name === 'hold') node.visible = !pressing;
+          else if (node.name === 'press') node.visible = pressing;
+        });
         markers.position.copy(pose.p);
         markers.quaternion.copy(pose.q);
         overlay.add(markers);
@@ -541,10 +640,13 @@
         label('step-label', current + ' of ' + stepCount);
         label('part-label', step.part);
         label('static-label', step.static.length ? step.static.join(', ') : 'nothing (base part)');
-        label('contact-label', c.kind === 'grasp' ? 'two-finger grasp'
+        label('contact-label', c.kind === 'grasp' ? (press ? 'two-finger grasp, then a press'
+                                                           : 'two-finger grasp')
                                : c.kind === 'suction' ? 'suction cup'
                                : c.kind === 'push' ? 'push point' : 'none');
-        label('quality-label', c.kind === 'grasp' ? 'ε = ' + fmt(c.quality)
+        label('quality-label', c.kind === 'grasp' ? 'ε = ' + fmt(c.quality) +
+                                   (press ? ('; press ' + fmt(press.length) + ' ' +
+                                             (plan.units || '')).trimEnd() : '')
                                : c.kind === 'suction' ? 'utilisation ' + fmt(c.utilisation)
                                : c.kind === 'push' ? 'residual ' + fmt(c.residual) : '–');
         label('path-label', step.path.length + ' poses, length ' + fmt(step.path_length) + ' ' +
@@ -624,7 +726,9 @@
 
     // A small API for tests and scripts: state().tools lists the tool solids drawn now (tool,
     // solid, shape, size or radius and length, the mesh's extent, part-frame and world pose,
-    // visible).
+    // visible; a press's pusher has press: true); state().press, for a step with a press, says
+    // where it starts (from), where the animation is (path_index) and whether it is on
+    // (pressing), else null.
     window.assembleViewer = {
       stepCount: stepCount,
       show: show,
@@ -652,8 +756,11 @@
           entry.visible = visible && node.visible;
           (entry.regrasp ? regraspTools : tools).push(entry);
         });
+        const k = current - 1, press = k >= 0 ? presses[k] : null;
         return { step: current, t: progress, poses: poses, tools: tools,
-                 regrasp_tools: regraspTools };
+                 regrasp_tools: regraspTools,
+                 press: press ? { from: press.from, path_index: pathIndexAt(k, progress),
+                                  pressing: pressingAt(k, progress) } : null };
       },
     };
     document.body.dataset.ready = '1';

@@ -41,10 +41,12 @@ int MeasureRow(const fs::path& folder, double time_limit) {
     std::size_t complete = 0, regrasps = 0;
     for (const plan::PlanStep& step : p.steps) regrasps += step.regrasp.has_value();
     std::string tools;
-    for (const plan::StepReport& s : result.steps) {
+    for (std::size_t k = 0; k < result.steps.size(); ++k) {
+      const plan::StepReport& s = result.steps[k];
+      const bool pressed = k < p.steps.size() && p.steps[k].contact.press.has_value();
       complete += s.motion_status == motion::MotionStatus::kSolved &&
                   s.contact_status != contact::ContactStatus::kNone;
-      tools += s.contact_status == contact::ContactStatus::kGrasp     ? 'G'
+      tools += s.contact_status == contact::ContactStatus::kGrasp     ? (pressed ? 'g' : 'G')
                : s.contact_status == contact::ContactStatus::kSuction ? 'S'
                : s.contact_status == contact::ContactStatus::kPush    ? 'P'
                                                                       : '-';
@@ -95,7 +97,8 @@ int Main(int argc, char** argv) {
   std::printf(
       "target: total under 1.5 s median. total = load + sequence (setup included) + motion + "
       "contact; complete = steps with a motion and a contact; tools = what holds the part in "
-      "each step, in assembly order (G grasp, S suction cup, P push, - none); regrasps = steps "
+      "each step, in assembly order (G grasp, g grasp then pressed home, S suction cup, P push, - "
+      "none); regrasps = steps "
       "whose part is turned onto another face and picked up again; check = assemble "
       "verify on the written plan; why = the first incomplete step. Sequence time limit %.0f "
       "s.\n\n",

@@ -243,6 +243,14 @@ TEST(CliTest, ContactsListsRankedGraspsAndThePushFallback) {
   const CommandResult b = RunCommand(Assemble("contacts " + beam + " --part " + base));
   EXPECT_EQ(b.exit_code, 0) << b.out << b.err;
   EXPECT_NE(b.out.find("base part"), std::string::npos) << b.out;
+  EXPECT_TRUE(j["motion"]["contact_checked_sequence"].get<bool>());
+  // --unchecked-sequence: the removal from the first sequence found without the contact check.
+  const CommandResult u = RunCommand(Assemble(
+      "contacts " + beam + " --part 2 --unchecked-sequence --json " + (dir / "u.json").string()));
+  ASSERT_EQ(u.exit_code, 0) << u.out << u.err;
+  const nlohmann::json uj = nlohmann::json::parse(testing::ReadFile(dir / "u.json"));
+  EXPECT_FALSE(uj["motion"]["contact_checked_sequence"].get<bool>());
+  EXPECT_GT(uj["motion"]["path"].size(), 1u);
   ExpectBadInput(RunCommand(Assemble("contacts " + beam + " --part nosuch")), "no part 'nosuch'");
   EXPECT_EQ(RunCommand(Assemble("contacts " + beam + " --part 2 --top 0")).exit_code, 2);
   EXPECT_EQ(RunCommand(Assemble("contacts " + beam)).exit_code, 2);  // --part is required

@@ -51,6 +51,7 @@ Runner AddContactsCommand(CLI::App& app) {
     std::string json_path;
     std::uint64_t seed = 1;
     double time_limit = 120;
+    bool unchecked = false;
     ContactArgs contact;
     LoadArgs load;
   };
@@ -70,6 +71,11 @@ Runner AddContactsCommand(CLI::App& app) {
   cmd->add_option("--time-limit", args->time_limit,
                   "Seconds for finding the removal motion before giving up (default 120)")
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--unchecked-sequence", args->unchecked,
+                "Take the removal motion from the first sequence found without the contact "
+                "check (what `plan` would use if every removal could be carried; faster to ask "
+                "why a part is refused). Without it, that sequence is used only when none "
+                "passes the check");
   AddContactOptions(cmd, &args->contact);
   AddLoadOptions(cmd, &args->load);
   return [args]() {
@@ -98,13 +104,15 @@ Runner AddContactsCommand(CLI::App& app) {
     disassembly::PlannerOptions planner_options;
     planner_options.time_limit_s = args->time_limit;
     planner_options.show_progress = true;
-    disassembly::DisassemblyResult sequence =
-        disassembly::PlanDisassembly(assembly, oracle, check, planner_options);
-    bool unchecked_sequence = false;
-    if (sequence.status == disassembly::PlanStatus::kNoSolution) {
+    const disassembly::AlwaysExecutable always;
+    disassembly::DisassemblyResult sequence = disassembly::PlanDisassembly(
+        assembly, oracle,
+        args->unchecked ? static_cast<const disassembly::ExecutabilityCheck&>(always) : check,
+        planner_options);
+    bool unchecked_sequence = args->unchecked;
+    if (!unchecked_sequence && sequence.status == disassembly::PlanStatus::kNoSolution) {
       // No sequence passes the contact check: report the part along the first sequence found
       // without it, which is what a user needs to see why the check refuses it.
-      const disassembly::AlwaysExecutable always;
       disassembly::DisassemblyResult plain =
           disassembly::PlanDisassembly(assembly, oracle, always, planner_options);
       if (plain.status == disassembly::PlanStatus::kSolved) {

@@ -67,7 +67,7 @@ struct ContactOptions {
   /// this far across the press direction, in any of eight directions 45° apart, makes it
   /// penetrate the static parts by at least a quarter of the probe more than where it is (a bore,
   /// pocket or shaft confines it to less than three quarters of the probe).
-  double press_probe = 0.2;
+  double press_probe = 0.3;
   /// Spacing of the release poses tried along the press stretch, as a fraction of the same length.
   double press_step = 0.05;
   /// Poses along a motion are checked so that no point of the gripper moves more than this

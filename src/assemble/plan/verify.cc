@@ -300,7 +300,7 @@ Isometry3d CheckRegrasp(const json& regrasp, const std::string& where, const Ver
 
 // A grasp's press (contact.press): the path from press.from on is one straight translation, the
 // force points along it and into the part's friction cone (the push checks, run on that piece
-// by the caller), and the part is captured where the gripper lets go: moved a fifth of its
+// by the caller), and the part is captured where the gripper lets go: moved 0.3 of its
 // radius across the press direction, in any of eight directions 45° apart, it penetrates the
 // static parts by at least a tenth of that more than where it is (this checker's depths come
 // from MeshPenetrationDepth, not the planner's signed distance fields, and a looser threshold
@@ -348,7 +348,7 @@ std::optional<std::size_t> CheckPress(const json& press, const std::string& wher
     report(static_cast<int>(from), "the press force does not point along the press");
   }
   // Captured at the release pose.
-  const double probe = 0.2 * part.radius;
+  const double probe = 0.3 * part.radius;
   const auto depth = [&](const Isometry3d& X) {
     double deepest = 0;
     for (std::size_t q : statics) {

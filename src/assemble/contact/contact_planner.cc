@@ -1052,6 +1052,143 @@ ContactResult ContactPlanner::SolvePush(const ContactQuery& query, const PartCon
   return result;
 }
 
+namespace {
+
+// The straight end of a query's motion that a press may take: the segments from the assembled
+// pose back along the motion that translate along one direction without turning (and are no
+// jump). Positions q count poses from the assembled pose: q = 0 is it, q + 1 one pose farther.
+struct PressStretch {
+  const ContactQuery* query = nullptr;
+  bool last = false;                              // the assembled pose is the motion's last
+  Eigen::Isometry3d X_A = Eigen::Isometry3d::Identity();  // the assembled pose
+  Eigen::Vector3d d_W = Eigen::Vector3d::Zero();  // the assembly direction (toward X_A)
+  std::vector<double> ends;  // per segment q → q + 1: the distance from X_A to position q + 1
+
+  double length() const { return ends.back(); }
+  // The motion's index of the segment between positions q and q + 1.
+  std::size_t SegmentOf(std::size_t q) const { return last ? query->motion_W.size() - 2 - q : q; }
+  // The pose `s` from the assembled pose along the stretch.
+  Eigen::Isometry3d At(double s) const {
+    Eigen::Isometry3d X = X_A;
+    X.translation() -= s * d_W;
+    return X;
+  }
+  // The motion's segment that holds the pose `s` along the stretch.
+  std::size_t SegmentAt(double s) const {
+    std::size_t q = 0;
+    while (q + 1 < ends.size() && ends[q] < s) ++q;
+    return SegmentOf(q);
+  }
+};
+
+std::optional<PressStretch> FindPressStretch(const ContactQuery& query) {
+  const std::vector<Eigen::Isometry3d>& m = query.motion_W;
+  const std::size_t n = m.size();
+  PressStretch stretch;
+  stretch.query = &query;
+  stretch.last = query.press_end == PressEnd::kLast;
+  const auto at = [&](std::size_t q) -> const Eigen::Isometry3d& {
+    return stretch.last ? m[n - 1 - q] : m[q];
+  };
+  stretch.X_A = at(0);
+  const auto rotated = [&](const Eigen::Isometry3d& X) {
+    return Eigen::AngleAxisd(stretch.X_A.linear().transpose() * X.linear()).angle() > 1e-6;
+  };
+  for (std::size_t q = 0; q + 1 < n; ++q) {
+    const bool jump =
+        std::binary_search(query.jumps.begin(), query.jumps.end(), stretch.SegmentOf(q) + 1);
+    if (jump || rotated(at(q + 1))) break;
+    const Eigen::Vector3d t = at(q).translation() - at(q + 1).translation();
+    const double length = t.norm();
+    if (length > 0) {
+      if (stretch.d_W.isZero()) {
+        stretch.d_W = t / length;
+      } else if (t.dot(stretch.d_W) < (1 - 1e-6) * length) {
+        break;
+      }
+    }
+    stretch.ends.push_back((stretch.ends.empty() ? 0.0 : stretch.ends.back()) + length);
+  }
+  if (stretch.ends.empty() || stretch.length() <= 0) return std::nullopt;
+  return stretch;
+}
+
+// Whether the query's part at a pose is captured (ContactOptions::press_probe): moved `probe`
+// across the press direction, eight directions 45° apart, it penetrates the static parts
+// (geometry::PenetrationDepth on their fields) by at least a quarter of the probe more than where
+// it is. Obstacles without their PartGeometry do not count.
+bool Captured(const ContactQuery& query, const Eigen::Vector3d& d_W, double probe,
+              const Eigen::Isometry3d& X) {
+  const Eigen::AlignedBox3d part_box = query.part->part().mesh.Bounds();
+  const auto depth = [&](const Eigen::Isometry3d& Y) {
+    Eigen::AlignedBox3d box = geometry::TransformedBox(part_box, Y);
+    box.min().array() -= probe;
+    box.max().array() += probe;
+    double deepest = 0;
+    for (const Obstacle& o : query.obstacles) {
+      if (o.part == nullptr) continue;
+      if (!box.intersects(geometry::TransformedBox(o.part->part().mesh.Bounds(), o.X_WO))) continue;
+      deepest =
+          std::max(deepest, geometry::PenetrationDepth(*query.part, Y, *o.part, o.X_WO, 1024));
+    }
+    return deepest;
+  };
+  const Eigen::Vector3d e1 = d_W.unitOrthogonal(), e2 = d_W.cross(e1);
+  const double base = depth(X);
+  for (int k = 0; k < 8; ++k) {
+    const double a = k * std::numbers::pi / 4;
+    Eigen::Isometry3d Y = X;
+    Y.translation() += probe * (std::cos(a) * e1 + std::sin(a) * e2);
+    if (depth(Y) < base + 0.25 * probe) return false;
+  }
+  return true;
+}
+
+// The query for the grasp of a press released `s` along the stretch: the motion from its far end
+// to the release pose (jumps kept where they still are), holds only, no press.
+ContactQuery HoldUpTo(const ContactQuery& query, const PressStretch& stretch, double s) {
+  const std::vector<Eigen::Isometry3d>& m = query.motion_W;
+  const std::size_t segment = stretch.SegmentAt(s);
+  ContactQuery hold = query;
+  hold.press_end = PressEnd::kNone;
+  hold.holds_only = true;
+  hold.motion_W.clear();
+  hold.jumps.clear();
+  if (stretch.last) {
+    hold.motion_W.assign(m.begin(), m.begin() + static_cast<long>(segment) + 1);
+    hold.motion_W.push_back(stretch.At(s));
+    for (std::size_t k : query.jumps) {
+      if (k <= segment) hold.jumps.push_back(k);
+    }
+  } else {
+    hold.motion_W.push_back(stretch.At(s));
+    hold.motion_W.insert(hold.motion_W.end(), m.begin() + static_cast<long>(segment) + 1, m.end());
+    for (std::size_t k : query.jumps) {
+      if (k > segment + 1) hold.jumps.push_back(k - segment);
+    }
+  }
+  return hold;
+}
+
+// The samples where a force along d_P (part frame) is inside the friction cone of μ, least lever
+// arm about the centre of mass first (then sample order).
+std::vector<std::size_t> PressPoints(const PartContactModel& model, const Eigen::Vector3d& d_P,
+                                     double mu) {
+  const double cone = 1.0 / std::sqrt(1.0 + mu * mu);
+  const geometry::SurfaceSamples& samples = model.samples();
+  std::vector<std::size_t> points;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (-samples.normals[i].dot(d_P) >= cone) points.push_back(i);
+  }
+  const Eigen::Vector3d com = model.frame().center_of_mass;
+  const auto arm = [&](std::size_t i) { return (samples.points[i] - com).cross(d_P).norm(); };
+  std::stable_sort(points.begin(), points.end(),
+                   [&](std::size_t a, std::size_t b) { return arm(a) < arm(b); });
+  return points;
+}
+
+}  // namespace
+
 // The press stage of Solve (query.press_end set, no hold along the whole motion): the straight
 // stretch of the motion that ends at the assembled pose; release poses along it every press_step,
 // from the assembled pose out, as long as the part is captured there; the grasp up to the farthest
@@ -1061,87 +1198,20 @@ ContactResult ContactPlanner::SolvePress(const ContactQuery& query, const PartCo
                                          const ContactResult& counters, std::string* reason) const {
   ContactResult result = counters;
   result.status = ContactStatus::kNone;
-  const std::vector<Eigen::Isometry3d>& m = query.motion_W;
-  const std::size_t n = m.size();
-  const bool last = query.press_end == PressEnd::kLast;
-  // Insertion order: position q = 0 is the assembled pose, q + 1 one pose farther along the motion.
-  const auto at = [&](std::size_t q) -> const Eigen::Isometry3d& {
-    return last ? m[n - 1 - q] : m[q];
-  };
-  // The motion's index of the segment between positions q and q + 1.
-  const auto segment_of = [&](std::size_t q) { return last ? n - 2 - q : q; };
-  const auto jump = [&](std::size_t q) {
-    return std::binary_search(query.jumps.begin(), query.jumps.end(), segment_of(q) + 1);
-  };
-  const Eigen::Isometry3d& X_A = at(0);
-  const auto rotated = [&](const Eigen::Isometry3d& X) {
-    return Eigen::AngleAxisd(X_A.linear().transpose() * X.linear()).angle() > 1e-6;
-  };
-  // The straight stretch: segments from the assembled pose that translate along one direction
-  // without turning. d_W is the assembly direction (toward the assembled pose).
-  Eigen::Vector3d d_W = Eigen::Vector3d::Zero();
-  std::vector<double> ends;  // distance from the assembled pose to position q + 1, per segment
-  for (std::size_t q = 0; q + 1 < n; ++q) {
-    if (jump(q) || rotated(at(q + 1))) break;
-    const Eigen::Vector3d t = at(q).translation() - at(q + 1).translation();
-    const double length = t.norm();
-    if (length > 0) {
-      if (d_W.isZero()) {
-        d_W = t / length;
-      } else if (t.dot(d_W) < (1 - 1e-6) * length) {
-        break;
-      }
-    }
-    ends.push_back((ends.empty() ? 0.0 : ends.back()) + length);
-  }
-  if (ends.empty() || ends.back() <= 0) {
+  const std::optional<PressStretch> stretch = FindPressStretch(query);
+  if (!stretch) {
     *reason = "the motion does not end in a straight translation to press along";
     return result;
   }
-  const double stretch = ends.back();
   const double size = model.frame().characteristic_length;
   const double probe = options_.press_probe * size;
-  const double spacing = std::max(options_.press_step * size, stretch / 64);
-  // Capture: penetration of the static parts at the pose, and with the part moved `probe` across
-  // the press direction, eight directions 45° apart.
-  const Eigen::Vector3d e1 = d_W.unitOrthogonal(), e2 = d_W.cross(e1);
-  std::vector<Eigen::Vector3d> sideways;
-  for (int k = 0; k < 8; ++k) {
-    const double a = k * std::numbers::pi / 4;
-    sideways.push_back(std::cos(a) * e1 + std::sin(a) * e2);
-  }
-  const Eigen::AlignedBox3d part_box = query.part->part().mesh.Bounds();
-  const auto depth = [&](const Eigen::Isometry3d& X) {
-    Eigen::AlignedBox3d box = geometry::TransformedBox(part_box, X);
-    box.min().array() -= probe;
-    box.max().array() += probe;
-    double deepest = 0;
-    for (const Obstacle& o : query.obstacles) {
-      if (o.part == nullptr) continue;
-      if (!box.intersects(geometry::TransformedBox(o.part->part().mesh.Bounds(), o.X_WO))) continue;
-      deepest =
-          std::max(deepest, geometry::PenetrationDepth(*query.part, X, *o.part, o.X_WO, 1024));
-    }
-    return deepest;
-  };
-  const auto captured = [&](const Eigen::Isometry3d& X) {
-    const double base = depth(X);
-    for (const Eigen::Vector3d& u : sideways) {
-      Eigen::Isometry3d Y = X;
-      Y.translation() += probe * u;
-      if (depth(Y) < base + 0.25 * probe) return false;
-    }
-    return true;
-  };
-  const auto release_at = [&](double s) {
-    Eigen::Isometry3d X = X_A;
-    X.translation() -= s * d_W;
-    return X;
-  };
+  const double spacing = std::max(options_.press_step * size, stretch->length() / 64);
   std::vector<double> releases;  // captured release distances, nearest first
-  for (double s = spacing; s <= stretch * (1 + 1e-9) && releases.size() < 64; s += spacing) {
-    if (!captured(release_at(std::min(s, stretch)))) break;
-    releases.push_back(std::min(s, stretch));
+  for (double s = spacing; s <= stretch->length() * (1 + 1e-9) && releases.size() < 64;
+       s += spacing) {
+    const double at = std::min(s, stretch->length());
+    if (!Captured(query, stretch->d_W, probe, stretch->At(at))) break;
+    releases.push_back(at);
   }
   result.press_releases = releases.size();
   if (releases.empty()) {
@@ -1151,59 +1221,26 @@ ContactResult ContactPlanner::SolvePress(const ContactQuery& query, const PartCo
         spacing, probe);
     return result;
   }
-
-  const Eigen::Isometry3d& X_WP0 = m.front();
-  const Eigen::Vector3d d_P = X_A.linear().transpose() * d_W;
-  const double cone = 1.0 / std::sqrt(1.0 + gripper_.mu * gripper_.mu);
-  const geometry::SurfaceSamples& samples = model.samples();
-  std::vector<std::size_t> points;  // samples where a force along d_P is inside the cone
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    if (-samples.normals[i].dot(d_P) >= cone) points.push_back(i);
-  }
-  const Eigen::Vector3d com = model.frame().center_of_mass;
-  const auto arm = [&](std::size_t i) { return (samples.points[i] - com).cross(d_P).norm(); };
-  std::stable_sort(points.begin(), points.end(),
-                   [&](std::size_t a, std::size_t b) { return arm(a) < arm(b); });
+  const Eigen::Vector3d d_P = stretch->X_A.linear().transpose() * stretch->d_W;
+  const std::vector<std::size_t> points = PressPoints(model, d_P, gripper_.mu);
   if (points.empty()) {
     *reason = fmt::format(
-        "no surface point where a press along the insertion is inside the "
-        "friction cone (μ = {:g})",
+        "no surface point where a press along the insertion is inside the friction cone (μ = "
+        "{:g})",
         gripper_.mu);
     return result;
   }
 
+  const geometry::SurfaceSamples& samples = model.samples();
   std::string last_reason;
   const std::size_t r = releases.size();
-  const std::vector<std::size_t> tries = {r - 1, (3 * r) / 4, r / 2, r / 4};
   std::size_t previous = r;
-  for (std::size_t t : tries) {
+  for (const std::size_t t : {r - 1, (3 * r) / 4, r / 2, r / 4}) {
     if (t >= previous) continue;
     previous = t;
     const double s = releases[t];
-    const Eigen::Isometry3d X_R = release_at(s);
-    // The segment (motion order) holding the release pose, and the grasp's motion up to it.
-    std::size_t q = 0;
-    while (q + 1 < ends.size() && ends[q] < s) ++q;
-    const std::size_t segment = segment_of(q);
-    ContactQuery hold = query;
-    hold.press_end = PressEnd::kNone;
-    hold.holds_only = true;
-    hold.motion_W.clear();
-    hold.jumps.clear();
-    if (last) {
-      hold.motion_W.assign(m.begin(), m.begin() + static_cast<long>(segment) + 1);
-      hold.motion_W.push_back(X_R);
-      for (std::size_t k : query.jumps) {
-        if (k <= segment) hold.jumps.push_back(k);
-      }
-    } else {
-      hold.motion_W.push_back(X_R);
-      hold.motion_W.insert(hold.motion_W.end(), m.begin() + static_cast<long>(segment) + 1,
-                           m.end());
-      for (std::size_t k : query.jumps) {
-        if (k > segment + 1) hold.jumps.push_back(k - segment);
-      }
-    }
+    const Eigen::Isometry3d X_R = stretch->At(s);
+    const ContactQuery hold = HoldUpTo(query, *stretch, s);
     ContactResult counts;
     const internal::MotionContext hold_motion = PrepareMotion(hold, model, &counts);
     std::string grasp_reason;
@@ -1212,15 +1249,15 @@ ContactResult ContactPlanner::SolvePress(const ContactQuery& query, const PartCo
     if (grasps.empty()) {
       // A release nearer the assembled pose only makes the grasp's motion longer.
       *reason = fmt::format(
-          "no grasp holds the part up to {:.3g} from its assembled pose, where "
-          "it is captured ({})",
+          "no grasp holds the part up to {:.3g} from its assembled pose, where it is captured "
+          "({})",
           s, grasp_reason);
       if (!last_reason.empty()) *reason = last_reason + "; " + *reason;
       return result;
     }
     // The press: the pusher at the point, rigidly with the part from X_R to the assembled pose.
     ContactQuery press = query;
-    press.motion_W = {X_R, X_A};
+    press.motion_W = {X_R, stretch->X_A};
     press.jumps.clear();
     ContactResult press_counts;
     const internal::MotionContext press_motion = PrepareMotion(press, model, &press_counts);
@@ -1240,14 +1277,15 @@ ContactResult ContactPlanner::SolvePress(const ContactQuery& query, const PartCo
     result.presses_tried += verdicts.size();
     if (found.empty()) {
       last_reason = fmt::format(
-          "released {:.3g} from its assembled pose, every press point's "
-          "pusher collides ({} tried)",
+          "released {:.3g} from its assembled pose, every press point's pusher collides ({} "
+          "tried)",
           s, verdicts.size());
       continue;
     }
     const std::size_t i = points[found.front()];
     ContactResult grasp = std::move(grasps.front());
     // The grasp's world data at the query's first pose, as for any result.
+    const Eigen::Isometry3d& X_WP0 = query.motion_W.front();
     grasp.points_W.clear();
     grasp.normals_W.clear();
     for (std::size_t c = 0; c < grasp.points_P.size(); ++c) {
@@ -1257,7 +1295,7 @@ ContactResult ContactPlanner::SolvePress(const ContactQuery& query, const PartCo
     grasp.X_WG = X_WP0 * grasp.X_PG;
     grasp.approach_W = grasp.X_WG.linear().col(2);
     Press p;
-    p.segment = segment;
+    p.segment = stretch->SegmentAt(s);
     p.X_WP_release = X_R;
     p.length = s;
     p.point_P = samples.points[i];

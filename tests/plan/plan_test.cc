@@ -339,6 +339,8 @@ TEST(PressTest, APegSunkInAHoleIsGraspedThenPressedHomeAndVerified) {
   nlohmann::json early = j;
   early["steps"][1]["contact"]["press"]["from"] = 0;
   EXPECT_EQ(says(early, "the press is not one straight translation"), "");
+  // ... and the path is still checked, with the grasp along all of it: its fingers reach the plate.
+  EXPECT_EQ(says(early, "the gripper hits \"plate\""), "");
   // A press force pulling the peg out.
   nlohmann::json pulled = j;
   for (int i = 0; i < 3; ++i) {

@@ -741,14 +741,16 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
       const std::optional<std::size_t> from = CheckPress(
           contact["press"], context + ".contact.press", path, part, parts, statics,
           contact.value("mu", 0.2), pose_tolerance, surface_tolerance, report_step, &press_contact);
+      json grasp = contact;
+      grasp.erase("press");
       if (from) {
-        json grasp = contact;
-        grasp.erase("press");
         check_path(
             std::vector<Isometry3d>(path.begin(), path.begin() + static_cast<long>(*from) + 1),
             grasp, 0);
         check_path(std::vector<Isometry3d>(path.begin() + static_cast<long>(*from), path.end()),
                    press_contact, *from);
+      } else {
+        check_path(path, grasp, 0);  // a press that cannot be checked hides no other violation
       }
     } else {
       check_path(path, contact, 0);

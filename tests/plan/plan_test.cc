@@ -22,6 +22,23 @@
 namespace assemble::plan {
 namespace {
 
+// A two-part sequence: part 0 first, then part 1, whose removal lifts it from its assembled pose
+// straight to At(0, 0, z).
+class BaseThenLift : public Sequencer {
+ public:
+  explicit BaseThenLift(double z) : z_(z) {}
+  SequenceResult Sequence(const geometry::Assembly& a) override {
+    SequenceResult out;
+    out.solved = true;
+    out.order = {0, 1};
+    out.removal_paths = {{}, {a.part(1).X_WP, testing::At(0, 0, z_)}};
+    return out;
+  }
+
+ private:
+  double z_;
+};
+
 std::string Slurp(const std::filesystem::path& path) {
   std::ifstream in(path);
   std::ostringstream s;
@@ -45,8 +62,8 @@ TEST(PhysicsSequencerTest, ItsContactCheckUsesASharedPlannerOnlyWithTheSameOptio
   // Other options (or a gripper resolved for another size): the check builds its own.
   contact::ContactOptions other_options = options;
   other_options.gripper.mu = 0.5;
-  const auto other = std::make_shared<const contact::ContactPlanner>(other_options,
-                                                                     assembly.Diagonal());
+  const auto other =
+      std::make_shared<const contact::ContactPlanner>(other_options, assembly.Diagonal());
   const auto other_size =
       std::make_shared<const contact::ContactPlanner>(options, 2 * assembly.Diagonal());
   for (const auto& planner : {other, other_size}) {
@@ -79,16 +96,7 @@ TEST(RunPipelineTest, ARestingPlacementIsCheckedForAGraspAwayFromTheAssemblySite
                                     {0, 0, 1});
   // The plate first, then the tile, lifted straight up (the physics sequencer, which ignores
   // gravity, may as well slide the plate in under a tile put in place first).
-  class PlateThenTile : public Sequencer {
-   public:
-    SequenceResult Sequence(const geometry::Assembly& a) override {
-      SequenceResult out;
-      out.solved = true;
-      out.order = {0, 1};
-      out.removal_paths = {{}, {a.part(1).X_WP, testing::At(0, 0, 20)}};
-      return out;
-    }
-  } sequencer;
+  BaseThenLift sequencer(20);
   PipelineOptions options;
   options.contact.suction.clear();  // the grasps are the point here (a cup would take the top)
   const PipelineResult result = RunPipeline(assembly, sequencer, options);
@@ -206,21 +214,11 @@ class RegraspTest : public ::testing::Test {
     options.contact.suction = {cup};
     return options;
   }
-  class BaseThenPeg : public Sequencer {
-   public:
-    SequenceResult Sequence(const geometry::Assembly& a) override {
-      SequenceResult out;
-      out.solved = true;
-      out.order = {0, 1};
-      out.removal_paths = {{}, {a.part(1).X_WP, testing::At(0, 0, 80)}};
-      return out;
-    }
-  };
 };
 
 TEST_F(RegraspTest, APegGivenLyingIsTurnedUprightAndPickedUpAgain) {
   const geometry::Assembly assembly = MakePegInPocket();
-  BaseThenPeg sequencer;
+  BaseThenLift sequencer(80);
   const PipelineResult result = RunPipeline(assembly, sequencer, CupOnly());
   ASSERT_EQ(result.status, PipelineResult::Status::kComplete) << result.message;
   const PlanStep& peg = result.plan.steps[1];
@@ -291,16 +289,7 @@ TEST(PressTest, APegSunkInAHoleIsGraspedThenPressedHomeAndVerified) {
   parts[1].mesh = geometry::MakeCylinder(10, 20, 64);
   const geometry::Assembly assembly("press", std::move(parts), geometry::Units::kMillimeter,
                                     {0, 0, 1});
-  class PlateThenPeg : public Sequencer {
-   public:
-    SequenceResult Sequence(const geometry::Assembly& a) override {
-      SequenceResult out;
-      out.solved = true;
-      out.order = {0, 1};
-      out.removal_paths = {{}, {a.part(1).X_WP, testing::At(0, 0, 60)}};
-      return out;
-    }
-  } sequencer;
+  BaseThenLift sequencer(60);
   PipelineOptions options;
   options.contact.suction.clear();
   const PipelineResult result = RunPipeline(assembly, sequencer, options);

@@ -227,8 +227,8 @@ geometry::TriangleMesh CheckSuctionHold(const json& contact, const std::string& 
   }
   double worst = 0;
   for (const Eigen::Vector2d& q : contact::SealTestPoints(cup)) {
-    worst = std::max(worst, geometry::PointToSurfaceDistance(*part.collision,
-                                                             X_PC * Vector3d(q.x(), q.y(), 0)));
+    worst = std::max(
+        worst, geometry::PointToSurfaceDistance(*part.collision, X_PC * Vector3d(q.x(), q.y(), 0)));
   }
   if (worst > cup.compliance + surface_tolerance) {
     report(-1, fmt::format("the suction cup does not seal: the surface lies {:.4g} from the "
@@ -376,13 +376,84 @@ std::optional<std::size_t> CheckPress(const json& press, const std::string& wher
   return from;
 }
 
+// A step's contact (or a regrasp's) checked on its own: its points on the part's surface, its
+// forces in their friction cones, a cup's seal and load along `motion_path` (CheckSuctionHold).
+// Returns the tool's mesh in the part frame (the gripper, the cup or the pusher), empty when
+// there is none to check along the path.
+geometry::TriangleMesh CheckContact(
+    const json& contact, const std::string& where, const VerifyPart& part,
+    const std::optional<contact::Gripper>& gripper, const std::vector<contact::SuctionCup>& cups,
+    const CupLoads& loads, const std::vector<Isometry3d>& motion_path, const Vector3d& up,
+    double surface_tolerance, const std::function<void(int, std::string)>& report) {
+  const std::string kind = contact.value("kind", "none");
+  const double mu = contact.value("mu", 0.2);
+  geometry::TriangleMesh tool_mesh;
+  auto on_surface = [&](const Vector3d& point, const char* what) {
+    const double d = geometry::PointToSurfaceDistance(*part.collision, point);
+    if (d > surface_tolerance) {
+      report(-1, fmt::format("{} is {:.4g} from the part's surface (tolerance {:.3g})", what, d,
+                             surface_tolerance));
+    }
+  };
+  if (kind == "grasp") {
+    const json& points = Field(contact, "points", where);
+    const json& normals = Field(contact, "normals", where);
+    ASSEMBLE_INPUT_UNLESS(
+        points.is_array() && points.size() == 2 && normals.is_array() && normals.size() == 2,
+        "{}: a grasp needs two points and two normals", where);
+    contact::GraspPair pair;
+    for (int c = 0; c < 2; ++c) {
+      pair.points[c] = io::internal::Vector3FromJson(points[c], where + ".points");
+      pair.normals[c] = io::internal::Vector3FromJson(normals[c], where + ".normals").normalized();
+      on_surface(pair.points[c], c == 0 ? "grasp point 0" : "grasp point 1");
+    }
+    pair.width = (pair.points[1] - pair.points[0]).norm();
+    if (!InCone(pair.points[1] - pair.points[0], pair.normals[0], mu) ||
+        !InCone(pair.points[0] - pair.points[1], pair.normals[1], mu)) {
+      report(-1, fmt::format("the grasp's closing line leaves a friction cone (μ = {:g})", mu));
+    }
+    if (gripper && contact.contains("gripper_pose")) {
+      const Isometry3d X_PG =
+          io::internal::PoseFromJson(contact["gripper_pose"], where + ".gripper_pose");
+      tool_mesh = contact::GripperMesh(pair, X_PG, *gripper);
+    } else {
+      report(-1,
+             "a grasp without the plan's \"gripper\" and a \"gripper_pose\": the "
+             "fingers cannot be checked");
+    }
+  } else if (kind == "push") {
+    const Vector3d point =
+        io::internal::Vector3FromJson(Field(contact, "point", where), where + ".point");
+    const Vector3d normal =
+        io::internal::Vector3FromJson(Field(contact, "normal", where), where + ".normal");
+    const Vector3d force =
+        io::internal::Vector3FromJson(Field(contact, "force", where), where + ".force");
+    on_surface(point, "the push point");
+    if (!(force.norm() > 0) || !InCone(force, normal, mu)) {
+      report(-1, fmt::format("the push force is not inside the friction cone (μ = {:g}) "
+                             "pushing inward",
+                             mu));
+    }
+    if (gripper) {
+      tool_mesh = contact::PusherShape(*gripper).Transformed(
+          contact::PusherPose(point, normal.normalized(), *gripper));
+    }
+  } else if (kind == "suction") {
+    tool_mesh = CheckSuctionHold(contact, where, part, cups, loads, motion_path, up,
+                                 surface_tolerance, report);
+  } else if (kind != "none") {
+    report(-1, fmt::format("unknown contact kind \"{}\"", kind));
+  }
+  return tool_mesh;
+}
+
 }  // namespace
 
 VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOptions& options) {
-  ASSEMBLE_THROW_UNLESS(options.interpolation_step_relative > 0 &&
-                            options.penetration_tolerance_relative >= 0,
-                        "VerifyPlan: the interpolation step must be positive and the tolerance "
-                        "non-negative");
+  ASSEMBLE_THROW_UNLESS(
+      options.interpolation_step_relative > 0 && options.penetration_tolerance_relative >= 0,
+      "VerifyPlan: the interpolation step must be positive and the tolerance "
+      "non-negative");
   const std::string file = plan_json.string();
   std::ifstream in(plan_json);
   ASSEMBLE_INPUT_UNLESS(in.good(), "{}: cannot read the plan", file);
@@ -500,7 +571,8 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
     sequence.push_back(it->second);
   }
   for (std::size_t i = 0; i < parts.size(); ++i) {
-    if (!seen.count(i)) violation(-1, -1, fmt::format("part \"{}\" is not in the sequence", parts[i].id));
+    if (!seen.count(i))
+      violation(-1, -1, fmt::format("part \"{}\" is not in the sequence", parts[i].id));
   }
 
   // ---- steps ----
@@ -508,7 +580,8 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
   ASSEMBLE_INPUT_UNLESS(steps.is_array(), "{}: \"steps\" must be an array", file);
   report.steps = steps.size();
   if (steps.size() != sequence.size()) {
-    violation(-1, -1, fmt::format("{} steps for a sequence of {} parts", steps.size(), sequence.size()));
+    violation(-1, -1,
+              fmt::format("{} steps for a sequence of {} parts", steps.size(), sequence.size()));
   }
   const double pose_tolerance = options.pose_tolerance_relative * diagonal;
   const double interpolation_step = options.interpolation_step_relative * diagonal;
@@ -537,7 +610,9 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
     const std::size_t p = found->second;
     const VerifyPart& part = parts[p];
     if (k < sequence.size() && sequence[k] != p) {
-      violation(s, -1, fmt::format("moves \"{}\" but the sequence says \"{}\"", id, parts[sequence[k]].id));
+      violation(
+          s, -1,
+          fmt::format("moves \"{}\" but the sequence says \"{}\"", id, parts[sequence[k]].id));
     }
     // Statics: exactly the parts assembled before this step.
     std::set<std::size_t> statics;
@@ -550,7 +625,8 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
         statics.insert(it->second);
       }
     }
-    std::set<std::size_t> before(sequence.begin(), sequence.begin() + static_cast<long>(std::min(k, sequence.size())));
+    std::set<std::size_t> before(
+        sequence.begin(), sequence.begin() + static_cast<long>(std::min(k, sequence.size())));
     if (statics != before) {
       violation(s, -1, "its static parts are not exactly the parts assembled before it");
     }
@@ -559,7 +635,8 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
     const json& path_json = Field(step, "path", context);
     ASSEMBLE_INPUT_UNLESS(path_json.is_array(), "{}.path must be an array", context);
     for (std::size_t i = 0; i < path_json.size(); ++i) {
-      path.push_back(io::internal::PoseFromJson(path_json[i], fmt::format("{}.path[{}]", context, i)));
+      path.push_back(
+          io::internal::PoseFromJson(path_json[i], fmt::format("{}.path[{}]", context, i)));
     }
     if (path.empty()) {
       violation(s, -1, "the path is empty");
@@ -598,72 +675,11 @@ VerifyReport VerifyPlan(const std::filesystem::path& plan_json, const VerifyOpti
                                 std::size_t offset) {
       // Contact.
       const std::string kind = contact.value("kind", "none");
-      const double mu = contact.value("mu", 0.2);
-      std::unique_ptr<geometry::CollisionMesh> tool;  // the gripper or pusher, part frame
-      geometry::TriangleMesh tool_mesh;
-      auto on_surface = [&](const Vector3d& point, const char* what) {
-        const double d = geometry::PointToSurfaceDistance(*part.collision, point);
-        if (d > surface_tolerance) {
-          violation(s, -1,
-                    fmt::format("{} is {:.4g} from the part's surface (tolerance {:.3g})", what, d,
-                                surface_tolerance));
-        }
-      };
-      if (kind == "grasp") {
-        const json& points = Field(contact, "points", context + ".contact");
-        const json& normals = Field(contact, "normals", context + ".contact");
-        ASSEMBLE_INPUT_UNLESS(
-            points.is_array() && points.size() == 2 && normals.is_array() && normals.size() == 2,
-            "{}.contact: a grasp needs two points and two normals", context);
-        contact::GraspPair pair;
-        for (int c = 0; c < 2; ++c) {
-          pair.points[c] = io::internal::Vector3FromJson(points[c], context + ".contact.points");
-          pair.normals[c] =
-              io::internal::Vector3FromJson(normals[c], context + ".contact.normals").normalized();
-          on_surface(pair.points[c], c == 0 ? "grasp point 0" : "grasp point 1");
-        }
-        pair.width = (pair.points[1] - pair.points[0]).norm();
-        if (!InCone(pair.points[1] - pair.points[0], pair.normals[0], mu) ||
-            !InCone(pair.points[0] - pair.points[1], pair.normals[1], mu)) {
-          violation(s, -1,
-                    fmt::format("the grasp's closing line leaves a friction cone (μ = {:g})", mu));
-        }
-        if (gripper && contact.contains("gripper_pose")) {
-          const Isometry3d X_PG = io::internal::PoseFromJson(contact["gripper_pose"],
-                                                             context + ".contact.gripper_pose");
-          tool_mesh = contact::GripperMesh(pair, X_PG, *gripper);
-          tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
-        } else {
-          violation(s, -1,
-                    "a grasp without the plan's \"gripper\" and a \"gripper_pose\": the "
-                    "fingers cannot be checked");
-        }
-      } else if (kind == "push") {
-        const Vector3d point = io::internal::Vector3FromJson(
-            Field(contact, "point", context + ".contact"), context + ".contact.point");
-        const Vector3d normal = io::internal::Vector3FromJson(
-            Field(contact, "normal", context + ".contact"), context + ".contact.normal");
-        const Vector3d force = io::internal::Vector3FromJson(
-            Field(contact, "force", context + ".contact"), context + ".contact.force");
-        on_surface(point, "the push point");
-        if (!(force.norm() > 0) || !InCone(force, normal, mu)) {
-          violation(s, -1,
-                    fmt::format("the push force is not inside the friction cone (μ = {:g}) "
-                                "pushing inward",
-                                mu));
-        }
-        if (gripper) {
-          tool_mesh = contact::PusherShape(*gripper).Transformed(
-              contact::PusherPose(point, normal.normalized(), *gripper));
-          tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
-        }
-      } else if (kind == "suction") {
-        tool_mesh = CheckSuctionHold(contact, context + ".contact", part, cups, loads, motion_path,
-                                     up, surface_tolerance, report_step);
-        if (!tool_mesh.empty()) tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
-      } else if (kind != "none") {
-        violation(s, -1, fmt::format("unknown contact kind \"{}\"", kind));
-      }
+      const geometry::TriangleMesh tool_mesh =
+          CheckContact(contact, context + ".contact", part, gripper, cups, loads, motion_path, up,
+                       surface_tolerance, report_step);
+      std::unique_ptr<geometry::CollisionMesh> tool;  // the gripper, cup or pusher, part frame
+      if (!tool_mesh.empty()) tool = std::make_unique<geometry::CollisionMesh>(tool_mesh);
 
       // The path, interpolated: the part (and the tool) against the statics and the table.
       bool reported_penetration = false, reported_table = false, reported_tool = false;

@@ -342,6 +342,11 @@ TEST(PressTest, APegSunkInAHoleIsGraspedThenPressedHomeAndVerified) {
   high["steps"][1]["path"][press.from][2][3] =
       high["steps"][1]["path"][press.from][2][3].get<double>() + 40;
   EXPECT_EQ(says(high, "the part is not captured where the gripper lets go"), "");
+  // A press whose release index is not an index: bad input, one line naming the field.
+  nlohmann::json garbled = j;
+  garbled["steps"][1]["contact"]["press"]["from"] = "x";
+  std::ofstream(path) << garbled.dump(1);
+  ASSEMBLE_EXPECT_THROWS_MESSAGE(VerifyPlan(path), InputError, "press.from: expected a path index");
   // Without the press the fingers follow the peg into the plate.
   nlohmann::json unpressed = j;
   unpressed["steps"][1]["contact"].erase("press");
